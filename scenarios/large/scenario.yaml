@@ -1,0 +1,141 @@
+# large: converted by tools/convert_reference.py from the authors' experiment files
+# (seq.yaml, form.yaml, rr.yaml, map.npy, starts.csv). Format: docs/scenarios.md.
+name: large
+description: "Eighteen robots, six actors, short walls that occlude but never block the flight altitude."
+
+world:
+  height_map: map.npy        # 30 x 30 float64 metres, cell (i, j) spans [i, i+1) x [j, j+1)
+  grid_size: 1                 # m
+  flight_altitude: 5         # m, every robot (REFERENCE.md); cells >= 5 m block
+  time_step: 0.3             # s
+  horizon: 10                # time steps
+
+# The authors' files give max_translation_velocity 0.8 m/s and max_rotation_speed 0.1 rad/s,
+# which at 0.3 s per step would allow 0.24 m and 0.03 rad: no motion at all. Their planner
+# ignores them and moves to the 8 neighbouring cells (or stays) and turns by -1, 0, +1 of 8
+# headings per step; these per-step bounds say exactly that.
+motion:
+  headings: 8
+  max_translation: 1.5       # m per step: the 8 neighbours (diagonal 1.414 m), not 2 cells
+  max_heading_change: 0.7854 # rad per step: one heading step of 2 pi / 8
+
+# Cameras: intrinsics focal, width, height (px) as shipped; tilt in rad from straight down,
+# per robot as shipped (the paper's text says 1.4, 10 deg below the horizon, for all);
+# render_scale 0.1 as in the authors' code (400 x 300 px, counts x 100).
+robots:
+  - name: robot0
+    camera: &tilt1_2 {focal: 2500, width: 4000, height: 3000, tilt: 1.2, render_scale: 0.1}
+  - name: robot1
+    camera: &tilt1_4 {focal: 2500, width: 4000, height: 3000, tilt: 1.4, render_scale: 0.1}
+  - {name: robot2, camera: *tilt1_4}
+  - {name: robot3, camera: *tilt1_4}
+  - {name: robot4, camera: *tilt1_2}
+  - {name: robot5, camera: *tilt1_4}
+  - {name: robot6, camera: *tilt1_4}
+  - {name: robot7, camera: *tilt1_4}
+  - {name: robot8, camera: *tilt1_2}
+  - {name: robot9, camera: *tilt1_4}
+  - {name: robot10, camera: *tilt1_4}
+  - {name: robot11, camera: *tilt1_4}
+  - {name: robot12, camera: *tilt1_2}
+  - {name: robot13, camera: *tilt1_4}
+  - {name: robot14, camera: *tilt1_4}
+  - {name: robot15, camera: *tilt1_4}
+  - {name: robot16, camera: *tilt1_4}
+  - {name: robot17, camera: *tilt1_4}
+
+# Actors: the authors' code draws 1 x 1 x 2.5 m boxes whatever the files' geometry says.
+actors:
+  - name: actor0
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [12, 12, 0]
+      - [10, 11, 0]
+      - [9, 9, 0]
+      - [8, 8, 0]
+      - [7, 7, 0]
+      - [7, 6, 0]
+      - [6, 5, 0]
+      - [4, 3, 0]
+      - [4, 3, 0]
+      - [4, 3, 0]
+  - name: actor1
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [15, 12, 0]
+      - [15, 10, 0]
+      - [14, 9, 0]
+      - [14, 7.5, 0]
+      - [16, 6.5, 0]
+      - [16, 5, 0]
+      - [16, 4, 0]
+      - [15, 3, 0]
+      - [15, 2, 0]
+      - [15, 2, 0]
+  - name: actor2
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [17, 13, 0]
+      - [18, 11, 0]
+      - [18, 9, 0]
+      - [19, 8, 0]
+      - [20, 7, 0]
+      - [20, 6, 0]
+      - [21, 5, 0]
+      - [19, 4, 0]
+      - [17, 4, 0]
+      - [17, 4, 0]
+  - name: actor3
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [13, 15, 0]
+      - [13, 16, 0]
+      - [12, 18, 0]
+      - [12, 20, 0]
+      - [11, 21, 0]
+      - [10, 22, 0]
+      - [9, 22, 0]
+      - [8, 23, 0]
+      - [7, 24, 0]
+      - [5, 24, 0]
+  - name: actor4
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [15, 16, 0]
+      - [15, 17, 0]
+      - [15, 19, 0]
+      - [16, 20, 0]
+      - [16.5, 21, 0]
+      - [17, 22, 0]
+      - [17, 22, 0]
+      - [17.5, 23, 0]
+      - [18, 24, 0]
+      - [19, 24, 0]
+  - name: actor5
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [18, 16, 0]
+      - [18, 16, 0]
+      - [19, 17, 0]
+      - [20, 17, 0]
+      - [22, 18, 0]
+      - [23, 20, 0]
+      - [23, 22, 0]
+      - [22, 23, 0]
+      - [22, 23, 0]
+      - [21, 23, 0]
+
+planner:
+  stationary_reward: 100          # epsilon of eq. stationary (the authors' +100)
+  inter_robot_constraints: true
+  round_robin_iterations: 5       # rr.yaml
+
+formation:                        # form.yaml
+  robots_per_actor: 3
+  radius: 4                       # m
+  height: 5                       # m
+  orientations: 8
+  camera: {focal: 2500, width: 4000, height: 3000, tilt: 1.4, render_scale: 0.1}
+
+# 10 start configurations, rows x,y,z,theta; configuration k is rows k*N .. k*N+N-1.
+starts: starts.csv

@@ -1,0 +1,85 @@
+# split: converted by tools/convert_reference.py from the authors' experiment files
+# (seq.yaml, form.yaml, rr.yaml, map.npy, starts.csv). Format: docs/scenarios.md.
+name: split
+description: "Two actors split around an obstacle and merge again (paper Fig. traj)."
+
+world:
+  height_map: map.npy        # 30 x 30 float64 metres, cell (i, j) spans [i, i+1) x [j, j+1)
+  grid_size: 1                 # m
+  flight_altitude: 5         # m, every robot (REFERENCE.md); cells >= 5 m block
+  time_step: 0.3             # s
+  horizon: 15                # time steps
+
+# The authors' files give max_translation_velocity 0.8 m/s and max_rotation_speed 0.1 rad/s,
+# which at 0.3 s per step would allow 0.24 m and 0.03 rad: no motion at all. Their planner
+# ignores them and moves to the 8 neighbouring cells (or stays) and turns by -1, 0, +1 of 8
+# headings per step; these per-step bounds say exactly that.
+motion:
+  headings: 8
+  max_translation: 1.5       # m per step: the 8 neighbours (diagonal 1.414 m), not 2 cells
+  max_heading_change: 0.7854 # rad per step: one heading step of 2 pi / 8
+
+# Cameras: intrinsics focal, width, height (px) as shipped; tilt in rad from straight down,
+# per robot as shipped (the paper's text says 1.4, 10 deg below the horizon, for all);
+# render_scale 0.1 as in the authors' code (400 x 300 px, counts x 100).
+robots:
+  - name: robot0
+    camera: &tilt1_2 {focal: 2500, width: 4000, height: 3000, tilt: 1.2, render_scale: 0.1}
+  - name: robot1
+    camera: &tilt1_4 {focal: 2500, width: 4000, height: 3000, tilt: 1.4, render_scale: 0.1}
+  - {name: robot2, camera: *tilt1_4}
+  - {name: robot3, camera: *tilt1_4}
+
+# Actors: the authors' code draws 1 x 1 x 2.5 m boxes whatever the files' geometry says.
+actors:
+  - name: actor0
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [17, 4, 0]
+      - [17, 6, 0.1]
+      - [17, 8, 0.2]
+      - [18, 9, 0.3]
+      - [20, 9, 0.2]
+      - [22, 10, 0.1]
+      - [23, 12, 0.2]
+      - [24, 14, 0.1]
+      - [24, 16, 0.2]
+      - [24, 16, 0.2]
+      - [23, 17, 0.2]
+      - [21, 17, 0.2]
+      - [18, 18, 0.2]
+      - [16, 20, 0.2]
+      - [16, 22, 0.2]
+  - name: actor1
+    shape: {type: box, width: 1, length: 1, height: 2.5}
+    trajectory:    # [x, y, theta] per time step
+      - [15, 4, 0]
+      - [15, 6, 0.1]
+      - [15, 8, 0.2]
+      - [13, 9, 0.3]
+      - [10, 9, 0.2]
+      - [8, 10, 0.1]
+      - [7, 12, 0.2]
+      - [6, 14, 0.1]
+      - [6, 16, 0.2]
+      - [6, 16, 0.2]
+      - [7, 17, 0.2]
+      - [9, 17, 0.2]
+      - [12, 18, 0.2]
+      - [14, 20, 0.2]
+      - [14, 22, 0.2]
+
+planner:
+  stationary_reward: 100          # epsilon of eq. stationary (the authors' +100)
+  inter_robot_constraints: true
+  round_robin_iterations: 5       # rr.yaml
+
+formation:                        # form.yaml
+  robots_per_actor: 2
+  radius: 5                       # m
+  height: 5                       # m
+  orientations: 8
+  camera: {focal: 2500, width: 4000, height: 3000, tilt: 1.4, render_scale: 0.1}
+
+# 10 start configurations, rows x,y,z,theta; configuration k is rows k*N .. k*N+N-1.
+starts: starts.csv
