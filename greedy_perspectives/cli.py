@@ -172,6 +172,154 @@ def text_map(sc: scenario_mod.Scenario) -> list[str]:
     return out
 
 
+# ----------------------------------------------------------------------------------------------
+# doctor, render
+# ----------------------------------------------------------------------------------------------
+
+
+@cli.command()
+@click.option("--seconds", default=1.0, show_default=True, help="Length of the render self-test.")
+def doctor(seconds: float) -> None:
+    """Which OpenGL backends work here, the GL renderer, and a render self-test."""
+    from .render.context import INSTALL_HINT, create_context, probe_backends
+    from .bench import self_test
+
+    click.echo("OpenGL backends:")
+    any_ok = False
+    for name, ok, what in probe_backends():
+        any_ok |= ok
+        click.echo(f"  {name:<7} {'ok ' if ok else 'no '} {what}")
+    if not any_ok:
+        click.echo(f"no backend works: {INSTALL_HINT}", err=True)
+        sys.exit(2)
+    gl = create_context()
+    chosen = f"{gl.backend}: {gl.renderer}, OpenGL {gl.version}"
+    gl.release()
+    click.echo(f"selected: {chosen} (force one with --gl or $GREEDY_PERSPECTIVES_GL)")
+    r = self_test(seconds)
+    verdict = "ok" if r["matches_reference"] else "MISMATCH"
+    click.echo(f"self-test: {r['states']} Split states in {r['seconds']:.2f} s = {r['states_per_s']:,.0f} states/s; "
+               f"planning path vs full-frame reference on {r['checked_views']} views: {verdict}")
+    if not r["matches_reference"]:
+        sys.exit(1)
+
+
+def _parse_numbers(text: str, n: int, what: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise click.BadParameter(f"expected {n} comma-separated numbers {what}, got {text!r}") from None
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise click.BadParameter(f"expected {n} finite comma-separated numbers {what}, got {text!r}")
+    return values
+
+
+@cli.command()
+@click.argument("scenario_path", metavar="SCENARIO")
+@click.option("--robot", default=0, show_default=True, help="Robot whose camera renders the view.")
+@click.option("--t", "t", default=0, show_default=True, help="Time step.")
+@click.option("--state", default=None, help="Discrete state x,y,heading (cell indices).")
+@click.option("--pose", default=None, help="Continuous pose x,y,z,yaw (m, rad).")
+@click.option("--start", default=0, show_default=True,
+              help="Start configuration whose pose of ROBOT is used when neither --state nor --pose is given.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="PNG file to write.")
+@click.option("--scale", default=1.0, show_default=True, help="Image size relative to the render size.")
+def render(scenario_path: str, robot: int, t: int, state: str | None, pose: str | None, start: int,
+           output: str | None, scale: float) -> None:
+    """Render ROBOT's first-person view at step T to a PNG and print the per-face densities."""
+    from .camera import state_poses
+    from .oracle import RewardOracle, view_reward
+    from .render.image import write_png
+
+    sc = scenario_mod.load(scenario_path)
+    if not 0 <= robot < sc.n_robots:
+        raise click.BadParameter(f"robot must be in 0..{sc.n_robots - 1}", param_hint="--robot")
+    if not 0 <= t < sc.horizon:
+        raise click.BadParameter(f"t must be in 0..{sc.horizon - 1}", param_hint="--t")
+    if state and pose:
+        raise click.UsageError("give --state or --pose, not both")
+    if pose:
+        p = np.array([_parse_numbers(pose, 4, "x,y,z,yaw")])
+        where = f"pose ({', '.join(f'{v:g}' for v in p[0])})"
+    else:
+        if state:
+            s = _parse_numbers(state, 3, "x,y,heading")
+            if not all(v.is_integer() for v in s):
+                raise click.BadParameter("cell indices and heading must be integers", param_hint="--state")
+            st = np.array([[int(v) for v in s]])
+        else:
+            if not 0 <= start < sc.n_starts:
+                raise click.BadParameter(f"start must be in 0..{sc.n_starts - 1}", param_hint="--start")
+            st = sc.start_states(start)[robot:robot + 1]
+        nx, ny = sc.world.shape
+        x, y, h = (int(v) for v in st[0])
+        if not (0 <= x < nx and 0 <= y < ny and 0 <= h < sc.motion.headings):
+            raise click.BadParameter(f"state must have x in 0..{nx - 1}, y in 0..{ny - 1}, heading in "
+                                     f"0..{sc.motion.headings - 1}", param_hint="--state")
+        p = state_poses(sc.world, sc.motion.headings, st)
+        where = f"state ({x}, {y}, {h})"
+    camera = sc.robots[robot].camera
+    with RewardOracle(sc) as oracle:
+        d = oracle.densities_at(robot, p, t)[0]
+        if output:
+            size = camera.render_size
+            size = (max(1, round(size[0] * scale)), max(1, round(size[1] * scale)))
+            write_png(output, oracle.renderer.image(camera, p[0], t, size=size))
+    click.echo(f"{sc.name}, {sc.robots[robot].name} (tilt {camera.tilt:g}), t = {t}, {where}")
+    if output:
+        click.echo(f"wrote {output}")
+    names = oracle.geometry.face_names
+    areas = oracle.face_areas
+    click.echo(f"  {'face':<22} {'area m^2':>8} {'px/m^2':>12}")
+    for i in np.flatnonzero(d > 0):
+        click.echo(f"  {names[i]:<22} {areas[i]:>8.3f} {d[i]:>12.1f}")
+    seen = int((d > 0).sum())
+    click.echo(f"  {seen} of {len(d)} faces seen; view reward sum_f sqrt(density) = {view_reward(d[None]):.1f}")
+
+
+# ----------------------------------------------------------------------------------------------
+# bench
+# ----------------------------------------------------------------------------------------------
+
+
+@cli.group(cls=_Group)
+def bench() -> None:
+    """Benchmarks; results are JSON (make bench writes bench.json)."""
+
+
+@bench.command("render")
+@click.option("--scenario", "names", multiple=True, default=("split", "forest"), show_default=True)
+@click.option("--sample", default=200, show_default=True, help="Random states per round.")
+@click.option("--rounds", default=3, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object keyed by scenario.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, as_json: bool, output: str | None) -> None:
+    """States/s of the naive full-frame path and of the planning path, and their ratio."""
+    from .bench import bench_render
+
+    res = bench_render(tuple(names), sample=sample, rounds=rounds,
+                       progress=None if as_json else (lambda m: click.echo(m, err=True)))
+    _emit(res, as_json, output)
+    if not as_json:
+        for name, r in res.items():
+            click.echo(f"{name}: naive {r['naive_states_per_s']:,.0f} states/s, planning path "
+                       f"{r['states_per_s']:,.0f} states/s, ratio {r['ratio']:.1f}x; full sweep "
+                       f"{r['sweep_states_per_s']:,.0f} states/s; read-back vs compute reduction "
+                       f"{r['readback_vs_compute']:.2f}x; counts equal reference: {r['counts_equal_reference']}")
+
+
+def _emit(res: dict, as_json: bool, output: str | None) -> None:
+    import json
+
+    text = json.dumps(res, indent=2, sort_keys=True)
+    if output:
+        from .files import write_text_atomic
+
+        write_text_atomic(output, text + "\n")
+    if as_json:
+        click.echo(text)
+
+
 def main() -> None:
     """Console-script entry point."""
     cli(prog_name="greedy-perspectives")

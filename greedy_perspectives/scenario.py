@@ -93,8 +93,11 @@ class Camera:
 
     @property
     def count_scale(self) -> float:
-        """Factor from a rendered pixel count to a full-resolution one: ``1 / render_scale**2``."""
-        return 1.0 / (self.render_scale * self.render_scale)
+        """Factor from a rendered pixel count to a full-resolution one: ``1 / render_scale**2``,
+        computed from the actual sizes (4000 / 400 * 3000 / 300 = 100 exactly for the paper's
+        cameras, where ``1 / 0.1**2`` would be 99.99999999999999)."""
+        rw, rh = self.render_size
+        return (self.width / rw) * (self.height / rh)
 
 
 @dataclass(frozen=True)

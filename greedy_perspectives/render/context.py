@@ -1,0 +1,206 @@
+"""OpenGL context creation without a display or a GPU: EGL, then OSMesa, then a hidden glfw window.
+
+``GREEDY_PERSPECTIVES_GL=egl|osmesa|glfw|auto`` (or the CLI's ``--gl``) forces one backend.
+Before the first context, ``EGL_PLATFORM=surfaceless`` (so EGL needs no display) and
+``LP_NUM_THREADS=0`` (llvmpipe rasterises on the calling thread: measured 2.6x faster for the
+small scissored draws of the planning path, see ``../shared/RENDERING-SPEED.md``) are set unless
+the environment already sets them. Use two processes, not llvmpipe threads, to use two cores.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+from dataclasses import dataclass, field
+from typing import Callable
+
+import moderngl
+
+from ..errors import GLUnavailableError
+
+__all__ = ["GLContext", "create_context", "probe_backends", "BACKENDS", "REQUIRED_GL", "INSTALL_HINT"]
+
+BACKENDS = ("egl", "osmesa", "glfw")
+REQUIRED_GL = 330  # geometry shaders, integer render targets; compute needs 430 and is optional
+INSTALL_HINT = ("install Mesa's EGL and software rasteriser: apt-get install libegl1 libegl-mesa0 "
+                "libgl1-mesa-dri (optionally libosmesa6 for the OSMesa fallback)")
+ENV_VAR = "GREEDY_PERSPECTIVES_GL"
+
+
+@dataclass
+class GLContext:
+    """A live moderngl context and how it was made; ``release()`` frees it and its backend."""
+
+    ctx: moderngl.Context
+    backend: str
+    _release: Callable[[], None] = field(default=lambda: None, repr=False)
+
+    @property
+    def renderer(self) -> str:
+        return str(self.ctx.info.get("GL_RENDERER", "?"))
+
+    @property
+    def version(self) -> str:
+        return str(self.ctx.info.get("GL_VERSION", "?"))
+
+    def release(self) -> None:
+        try:
+            self.ctx.release()
+        finally:
+            self._release()
+            self._release = lambda: None
+
+
+def _prepare_environment() -> None:
+    os.environ.setdefault("EGL_PLATFORM", "surfaceless")
+    os.environ.setdefault("LP_NUM_THREADS", "0")
+
+
+def _egl() -> GLContext:
+    ctx = moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_GL)
+    return GLContext(ctx, "egl")
+
+
+# OSMesa constants (GL/osmesa.h)
+_OSMESA_FORMAT, _OSMESA_DEPTH_BITS, _OSMESA_STENCIL_BITS, _OSMESA_ACCUM_BITS = 0x22, 0x30, 0x31, 0x32
+_OSMESA_PROFILE, _OSMESA_CORE_PROFILE = 0x33, 0x34
+_OSMESA_CONTEXT_MAJOR_VERSION, _OSMESA_CONTEXT_MINOR_VERSION = 0x36, 0x37
+_GL_RGBA, _GL_UNSIGNED_BYTE = 0x1908, 0x1401
+
+
+class _ProcLoader:
+    """A moderngl loader object over a ``get_proc_address(name)`` function."""
+
+    def __init__(self, proc: Callable[[bytes], int], make_current: Callable[[], None]):
+        self._proc = proc
+        self._make_current = make_current
+
+    def load_opengl_function(self, name: str) -> int:
+        return self._proc(name.encode()) or 0
+
+    def __enter__(self) -> None:
+        self._make_current()
+
+    def __exit__(self, *args: object) -> None:
+        pass
+
+    def release(self) -> None:
+        pass
+
+
+def _context_from_loader(loader: _ProcLoader) -> moderngl.Context:
+    moderngl.init_context(loader)
+    ctx = moderngl.get_context()
+    if ctx.version_code < REQUIRED_GL:
+        raise RuntimeError(f"OpenGL {ctx.version_code} < required {REQUIRED_GL}")
+    return ctx
+
+
+def _osmesa() -> GLContext:
+    name = ctypes.util.find_library("OSMesa")
+    if name is None:
+        raise RuntimeError("libOSMesa not found (Debian: libosmesa6; Mesa >= 25.1 no longer ships it)")
+    lib = ctypes.CDLL(name)
+    lib.OSMesaCreateContextAttribs.restype = ctypes.c_void_p
+    lib.OSMesaCreateContextAttribs.argtypes = [ctypes.POINTER(ctypes.c_int), ctypes.c_void_p]
+    lib.OSMesaMakeCurrent.restype = ctypes.c_ubyte
+    lib.OSMesaMakeCurrent.argtypes = [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_int, ctypes.c_int, ctypes.c_int]
+    lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
+    lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
+    lib.OSMesaDestroyContext.argtypes = [ctypes.c_void_p]
+    attribs = (ctypes.c_int * 15)(
+        _OSMESA_FORMAT, _GL_RGBA, _OSMESA_DEPTH_BITS, 24, _OSMESA_STENCIL_BITS, 0, _OSMESA_ACCUM_BITS, 0,
+        _OSMESA_PROFILE, _OSMESA_CORE_PROFILE, _OSMESA_CONTEXT_MAJOR_VERSION, 4,
+        _OSMESA_CONTEXT_MINOR_VERSION, 5, 0)
+    handle = lib.OSMesaCreateContextAttribs(attribs, None)
+    if not handle:
+        attribs[11], attribs[13] = 3, 3  # try a 3.3 core profile
+        handle = lib.OSMesaCreateContextAttribs(attribs, None)
+    if not handle:
+        raise RuntimeError("OSMesaCreateContextAttribs failed for a 4.5 and a 3.3 core profile")
+    buf = (ctypes.c_ubyte * (4 * 4 * 4))()  # a 4 x 4 default framebuffer; we render to FBOs
+
+    def make_current() -> None:
+        if not lib.OSMesaMakeCurrent(handle, buf, _GL_UNSIGNED_BYTE, 4, 4):
+            raise RuntimeError("OSMesaMakeCurrent failed")
+
+    make_current()
+    ctx = _context_from_loader(_ProcLoader(lambda n: lib.OSMesaGetProcAddress(n), make_current))
+    ctx.extra = buf  # keep the default framebuffer's memory alive with the context
+    return GLContext(ctx, "osmesa", lambda: lib.OSMesaDestroyContext(handle))
+
+
+def _glfw() -> GLContext:
+    import glfw
+
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise RuntimeError("no display (DISPLAY / WAYLAND_DISPLAY unset)")
+    if not glfw.init():
+        raise RuntimeError("glfw.init() failed")
+    glfw.window_hint(glfw.VISIBLE, glfw.FALSE)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MAJOR, 3)
+    glfw.window_hint(glfw.CONTEXT_VERSION_MINOR, 3)
+    glfw.window_hint(glfw.OPENGL_PROFILE, glfw.OPENGL_CORE_PROFILE)
+    window = glfw.create_window(16, 16, "greedy-perspectives", None, None)
+    if not window:
+        glfw.terminate()
+        raise RuntimeError("glfw could not create a hidden OpenGL 3.3 window")
+    glfw.make_context_current(window)
+    ctx = _context_from_loader(_ProcLoader(lambda n: glfw.get_proc_address(n.decode()) or 0,
+                                           lambda: glfw.make_context_current(window)))
+
+    def release() -> None:
+        glfw.destroy_window(window)
+        glfw.terminate()
+
+    return GLContext(ctx, "glfw", release)
+
+
+_MAKERS: dict[str, Callable[[], GLContext]] = {"egl": _egl, "osmesa": _osmesa, "glfw": _glfw}
+
+
+def _reason(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0] if text else ''}".strip().rstrip(":")
+
+
+def create_context(backend: str | None = None) -> GLContext:
+    """A new OpenGL context from ``backend`` (default: ``$GREEDY_PERSPECTIVES_GL`` or ``auto``).
+
+    ``auto`` tries EGL, OSMesa and glfw in that order. Raises :class:`GLUnavailableError` listing
+    every attempt, why it failed, and the packages to install.
+    """
+    _prepare_environment()
+    choice = (backend or os.environ.get(ENV_VAR) or "auto").strip().lower()
+    if choice == "auto":
+        order = list(BACKENDS)
+    elif choice in _MAKERS:
+        order = [choice]
+    else:
+        raise GLUnavailableError(f"unknown OpenGL backend {choice!r} (from {'--gl' if backend else ENV_VAR}); "
+                                 f"expected one of auto, {', '.join(BACKENDS)}")
+    failures = []
+    for name in order:
+        try:
+            return _MAKERS[name]()
+        except Exception as exc:  # every backend fails in its own way; report them all
+            failures.append(f"{name}: {_reason(exc)}")
+    raise GLUnavailableError("no OpenGL backend works here; tried " + "; ".join(failures) + f". To fix: {INSTALL_HINT}")
+
+
+def probe_backends() -> list[tuple[str, bool, str]]:
+    """``(backend, works, renderer or failure reason)`` for every backend, for ``doctor``."""
+    out = []
+    for name in BACKENDS:
+        _prepare_environment()
+        try:
+            gl = _MAKERS[name]()
+        except Exception as exc:
+            out.append((name, False, _reason(exc)))
+            continue
+        try:
+            out.append((name, True, f"{gl.renderer}, OpenGL {gl.version}"))
+        finally:
+            gl.release()
+    return out

@@ -1,0 +1,201 @@
+"""CPU view culling: which views can see an actor at all, and the pixel rectangle they must render.
+
+For every view and actor the 8 corners of the actor's bounding box go to clip space. Corners in
+front of the near plane are projected; box edges that cross the near plane contribute their
+crossing point (a box can cross the image with every corner outside it, or behind the camera, so
+"some corner projects inside" is not a safe test). The union of those points' image bounds,
+grown by one pixel and clipped to the image, contains every pixel centre an actor can cover.
+Views whose rectangle is empty are answered with zeros without rasterising
+(``../shared/RENDERING-SPEED.md``: only about a quarter of a time step's states pass).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["ViewCull", "cull_views", "disjoint_cover", "occluder_boxes", "hidden_actors", "relevant_cells"]
+
+# The 12 edges of a box whose corner k has bit 0 = x, bit 1 = y, bit 2 = z.
+_EDGES = np.array([(a, a | bit) for bit in (1, 2, 4) for a in range(8) if not a & bit], dtype=np.int64)
+
+
+@dataclass(frozen=True, eq=False)
+class ViewCull:
+    """What the culling decided for a batch of views."""
+
+    visible: np.ndarray  # (n,) bool: some actor may cover a pixel
+    actor_visible: np.ndarray  # (n, n_actors) bool: that actor may cover a pixel
+    actor_rects: np.ndarray  # (n, n_actors, 4) int64 pixel bounds x0, y0, x1, y1 of each visible actor
+    rects: np.ndarray  # (n, 4) int64 pixel rectangles x, y, width, height of their union (0 if not visible)
+    max_w: np.ndarray  # (n,) float64 clip w of the farthest visible actor corner, plus a margin
+
+
+def cull_views(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], near: float) -> ViewCull:
+    """Cull views ``mvp (n, 4, 4)`` against actor boxes ``corners (n_actors, 8, 3)`` for an image ``size``."""
+    n = len(mvp)
+    width, height = size
+    hom = np.concatenate([corners, np.ones(corners.shape[:-1] + (1,))], axis=-1)  # (A, 8, 4)
+    clip = np.einsum("nij,akj->naki", mvp, hom)  # (n, A, 8, 4)
+    w = clip[..., 3]
+    near_eps = near * (1.0 - 1e-6)
+    d = w - near_eps
+    front = d > 0  # (n, A, 8)
+
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[..., :2] / w[..., None]  # (n, A, 8, 2)
+        p, q = clip[:, :, _EDGES[:, 0]], clip[:, :, _EDGES[:, 1]]  # (n, A, 12, 4)
+        dp, dq = d[:, :, _EDGES[:, 0]], d[:, :, _EDGES[:, 1]]
+        crossing = (dp > 0) != (dq > 0)
+        s = dp / (dp - dq)
+        x = p + s[..., None] * (q - p)
+        ndc_edge = x[..., :2] / x[..., 3:4]  # (n, A, 12, 2)
+
+    pts = np.concatenate([ndc, ndc_edge], axis=2)  # (n, A, 20, 2)
+    ok = np.concatenate([front, crossing], axis=2)  # (n, A, 20)
+    big = np.inf
+    lo = np.where(ok[..., None], pts, big).min(axis=2)  # (n, A, 2)
+    hi = np.where(ok[..., None], pts, -big).max(axis=2)
+    actor_vis = front.any(axis=2) & (hi[..., 0] >= -1) & (lo[..., 0] <= 1) & (hi[..., 1] >= -1) & (lo[..., 1] <= 1)
+
+    sz = np.array([width, height], dtype=np.float64)
+    px_lo = np.clip(np.floor((np.clip(lo, -1.0, 1.0) + 1.0) * 0.5 * sz) - 1, 0, sz)  # (n, A, 2)
+    px_hi = np.clip(np.ceil((np.clip(hi, -1.0, 1.0) + 1.0) * 0.5 * sz) + 1, 0, sz)
+    actor_vis &= (px_hi > px_lo).all(axis=-1)
+    visible = actor_vis.any(axis=1)
+    actor_rects = np.where(actor_vis[..., None], np.concatenate([px_lo, px_hi], axis=-1), 0).astype(np.int64)
+    u_lo = np.where(actor_vis[..., None], px_lo, big).min(axis=1)  # (n, 2): union over visible actors
+    u_hi = np.where(actor_vis[..., None], px_hi, -big).max(axis=1)
+    rects = np.zeros((n, 4), dtype=np.int64)
+    rects[visible, :2] = u_lo[visible]
+    rects[visible, 2:] = (u_hi - u_lo)[visible]
+
+    wmax = np.where(actor_vis[..., None], w, -big).max(axis=(1, 2))
+    max_w = np.where(visible, wmax * (1.0 + 1e-4) + 1e-3, 0.0)
+    return ViewCull(visible=visible, actor_visible=actor_vis, actor_rects=actor_rects, rects=rects, max_w=max_w)
+
+
+def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int, int, int]]:
+    """Disjoint rectangles ``(x, y, width, height)`` covering ``rects`` ``(m, 4)`` = x0, y0, x1, y1.
+
+    Overlapping rectangles are replaced by their bounding box until none overlap; two rectangles
+    are also merged when their bounding box adds at most ``slack`` pixels (one more scissored
+    pass costs about as much as that many pixels). Deterministic: the input order decides ties.
+    """
+    boxes = [list(map(int, r)) for r in rects]
+    merged = True
+    while merged and len(boxes) > 1:
+        merged = False
+        for i in range(len(boxes)):
+            a = boxes[i]
+            for j in range(i + 1, len(boxes)):
+                b = boxes[j]
+                bx0, by0, bx1, by1 = min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3])
+                overlap = a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+                area = (bx1 - bx0) * (by1 - by0)
+                if overlap or area <= (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) + slack:
+                    boxes[i] = [bx0, by0, bx1, by1]
+                    del boxes[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return [(x0, y0, x1 - x0, y1 - y0) for x0, y0, x1, y1 in boxes]
+
+
+def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8) -> np.ndarray:
+    """``(n, 2, 3) float64`` boxes (lo, hi corners) that lie inside the height map's solid.
+
+    For a few height levels L (the distinct heights, or ``max_levels`` quantiles of them) the cells
+    with height >= L are covered greedily by rectangles (grown along y, then along x, overlaps
+    allowed); each becomes the box ``[x0, x1] x [y0, y1] x [0, L]``, which is solid map. Boxes
+    inside another box are dropped. Big boxes let one box hide a whole actor in :func:`hidden_actors`.
+    """
+    levels = np.unique(height_map[height_map > 0])
+    if len(levels) > max_levels:
+        levels = np.unique(np.quantile(levels, np.linspace(0.0, 1.0, max_levels), method="lower"))
+    nx, ny = height_map.shape
+    boxes = []
+    for level in levels:
+        mask = height_map >= level
+        covered = np.zeros_like(mask)
+        for i, j in zip(*np.nonzero(mask)):
+            if covered[i, j]:
+                continue
+            j1 = j
+            while j1 + 1 < ny and mask[i, j1 + 1]:
+                j1 += 1
+            i1 = i
+            while i1 + 1 < nx and mask[i1 + 1, j:j1 + 1].all():
+                i1 += 1
+            covered[i:i1 + 1, j:j1 + 1] = True
+            boxes.append((i, j, 0.0, i1 + 1, j1 + 1, float(level)))
+    if not boxes:
+        return np.zeros((0, 2, 3))
+    b = np.array(boxes, dtype=np.float64)  # (n, 6): lo x, y, z, hi x, y, z in cells / metres
+    inside = ((b[None, :, :3] <= b[:, None, :3]) & (b[None, :, 3:] >= b[:, None, 3:])).all(axis=2)  # [i, j]: i in j
+    np.fill_diagonal(inside, False)
+    same = inside & inside.T  # identical boxes: keep the first
+    dominated = (inside & ~same).any(axis=1) | np.triu(same).any(axis=0)
+    b = b[~dominated]
+    b[:, [0, 1, 3, 4]] *= grid_size
+    return b.reshape(-1, 2, 3)
+
+
+def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, margin: float = 0.01,
+                  chunk: int = 256) -> np.ndarray:
+    """``(n_eyes, n_actors) bool``: the actor is hidden from the eye by one solid box.
+
+    True when the segment from the eye to every corner of the actor's bounding box passes through
+    one box shrunk by ``margin``. The set of points whose segment to the eye meets a convex box is
+    convex, so the whole actor is then behind that box: no pixel of it can be seen, with a margin
+    far above depth-buffer and sub-pixel precision. Conservative: False proves nothing.
+    """
+    n, a = len(eyes), corners.shape[0]
+    out = np.zeros((n, a), dtype=bool)
+    if not len(boxes) or not n:
+        return out
+    lo = boxes[:, 0] + margin  # (B, 3)
+    hi = boxes[:, 1] - margin
+    keep = (hi > lo).all(axis=1)
+    lo, hi = lo[keep], hi[keep]
+    if not len(lo):
+        return out
+    for s in range(0, n, chunk):
+        e = eyes[s:s + chunk, None, None, None, :]  # (m, 1, 1, 1, 3)
+        d = corners[None, :, :, None, :] - e  # (m, A, 8, 1, 3)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / d
+            t1 = (lo - e) * inv  # (m, A, 8, B, 3)
+            t2 = (hi - e) * inv
+        tmin = np.fmin(t1, t2)
+        tmax = np.fmax(t1, t2)
+        # a zero direction component with the eye on a slab plane gives nan: count it as a miss
+        bad = np.isnan(t1) | np.isnan(t2)
+        tmin = np.where(bad, np.inf, tmin).max(axis=-1)
+        tmax = np.where(bad, -np.inf, tmax).min(axis=-1)
+        hit = (tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)  # (m, A, 8, B)
+        out[s:s + chunk] = hit.all(axis=2).any(axis=-1)
+    return out
+
+
+def relevant_cells(eyes: np.ndarray, centres: np.ndarray, radii: np.ndarray, cells: np.ndarray,
+                   grid_size: float) -> np.ndarray:
+    """``(n_eyes, n_cells) bool``: map cells that may lie between the eye and some actor.
+
+    A box can occlude a point of an actor only if its footprint meets the 2-D hull of the eye and
+    the actor's footprint, which lies inside the capsule of radius ``radius`` around the segment
+    from the eye to the actor's centre. Cells whose centre is farther than that radius plus their
+    half-diagonal from every such segment are dropped; the cell holding the eye is always kept.
+    """
+    e = eyes[:, None, None, :2]  # (n, 1, 1, 2)
+    c = centres[None, :, None, :]  # (1, A, 1, 2)
+    m = (cells[None, None, :, :2].astype(np.float64) + 0.5) * grid_size  # (1, 1, C, 2)
+    seg = c - e
+    length2 = np.maximum((seg * seg).sum(-1, keepdims=True), 1e-12)
+    lam = np.clip(((m - e) * seg).sum(-1, keepdims=True) / length2, 0.0, 1.0)
+    dist = np.linalg.norm(m - (e + lam * seg), axis=-1)  # (n, A, C)
+    reach = radii[None, :, None] + grid_size * math.sqrt(0.5) + 1e-6
+    return (dist <= reach).any(axis=1)

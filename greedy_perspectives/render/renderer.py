@@ -1,0 +1,486 @@
+"""The occlusion-aware face-pixel counter (paper section "Evaluation of View Reward").
+
+One :class:`Renderer` owns one OpenGL context and every GL object made in it; use it as a
+context manager (or call :meth:`Renderer.close`). It draws the height map as one point per cell
+extruded by a geometry shader (``shaders/map.geom``) and the actors as triangles carrying their
+face ID, into an unsigned-integer target with a depth buffer, and returns per-face pixel counts.
+
+Two paths give identical counts (``tests/test_render.py`` checks it on every paper scenario):
+
+- ``reference``: one full-frame draw of everything per view, the whole ID image read back and
+  counted with ``np.bincount``; the plain method, kept as the ground truth and the benchmark's
+  "naive" baseline.
+- the planning path: views that cannot see an actor are culled on the CPU
+  (:mod:`.culling`); the others are drawn inside a scissor rectangle around the actors'
+  projection, with map boxes outside it or behind the actors and box faces turned away from the
+  eye skipped in the geometry shader, and only that rectangle is reduced, either by reading it
+  back and counting with numpy (``reduction="readback"``, the default: fastest on llvmpipe) or by
+  a compute shader adding into a storage buffer (``reduction="compute"``).
+"""
+
+from __future__ import annotations
+
+import math
+from importlib import resources
+
+import moderngl
+import numpy as np
+
+from ..camera import mvp_matrices
+from ..geometry import SceneGeometry
+from ..scenario import Camera
+from .context import GLContext, create_context
+from .culling import cull_views, disjoint_cover, hidden_actors, occluder_boxes, relevant_cells
+
+__all__ = ["Renderer", "shader_source", "shader_digest", "REDUCTIONS", "ACTOR_COLORS"]
+
+REDUCTIONS = ("readback", "compute")
+SHADER_FILES = ("map.vert", "map.geom", "actor.vert", "id.frag", "color.frag", "count.comp")
+
+#: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1); map shades are grey.
+ACTOR_COLORS = np.array([
+    (0.90, 0.30, 0.25), (0.20, 0.55, 0.90), (0.25, 0.75, 0.35), (0.95, 0.70, 0.15),
+    (0.65, 0.35, 0.85), (0.10, 0.75, 0.75), (0.90, 0.45, 0.70), (0.55, 0.45, 0.30),
+])
+
+
+def shader_source(name: str, defines: tuple[str, ...] = ()) -> str:
+    """The GLSL source of ``shaders/<name>``, with ``#define`` lines inserted after ``#version``."""
+    text = resources.files("greedy_perspectives.shaders").joinpath(name).read_text()
+    if not defines:
+        return text
+    first, rest = text.split("\n", 1)
+    return first + "\n" + "".join(f"#define {d}\n" for d in defines) + rest
+
+
+def shader_digest() -> str:
+    """A hash of every shader source: part of the oracle's cache key."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for name in SHADER_FILES:
+        h.update(name.encode())
+        h.update(shader_source(name).encode())
+    return h.hexdigest()
+
+
+def _triangle_normals(tris: np.ndarray) -> np.ndarray:
+    n = np.cross(tris[..., 1, :] - tris[..., 0, :], tris[..., 2, :] - tris[..., 0, :])
+    return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
+
+
+_HOST_DTYPES = {"u1": np.uint8, "u2": np.uint16, "u4": np.uint32}
+
+
+class _Target:
+    """An ID framebuffer of one size, and a host buffer to read rectangles into."""
+
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int], dtype: str, texture: bool):
+        self.size = size
+        self.dtype = dtype
+        if texture:
+            self.color = ctx.texture(size, 1, dtype=dtype)
+        else:
+            self.color = ctx.renderbuffer(size, components=1, dtype=dtype)
+        self.depth = ctx.depth_renderbuffer(size)
+        self.fbo = ctx.framebuffer(color_attachments=[self.color], depth_attachment=self.depth)
+        self.host = np.empty(size[0] * size[1], dtype=_HOST_DTYPES[dtype])
+
+    def release(self) -> None:
+        for obj in (self.fbo, self.color, self.depth):
+            obj.release()
+
+
+class _ViewTable:
+    """Per-view shader inputs as one RGBA32F texture, one row of 7 texels per view.
+
+    Texels 0-3: the clip-from-world matrix columns; 4: the scissor rectangle in NDC
+    (x0, y0, x1, y1); 5: the eye position and ``max_w``; 6: the view's ID base (its row times
+    ``n_faces + 1``, exact in float32 below 2**24). One upload per batch; each draw then sets a
+    single integer uniform, and the ID image of every view holds ``base + face + 1``.
+    """
+
+    ROWS = 4096
+
+    def __init__(self, ctx: moderngl.Context):
+        self.texture = ctx.texture((7, self.ROWS), 4, dtype="f4")
+        self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
+
+    def upload(self, mvp: np.ndarray, rect_ndc: np.ndarray, eyes: np.ndarray, max_w: np.ndarray,
+               id_stride: int = 0) -> None:
+        n = len(mvp)
+        data = np.zeros((n, 7, 4), dtype=np.float32)
+        data[:, 0:4, :] = np.transpose(mvp, (0, 2, 1))  # columns
+        data[:, 4, :] = rect_ndc
+        data[:, 5, :3] = eyes
+        data[:, 5, 3] = max_w
+        data[:, 6, 0] = np.arange(n) * id_stride
+        self.texture.write(data.tobytes(), viewport=(0, 0, 7, n))
+
+    def release(self) -> None:
+        self.texture.release()
+
+
+class Renderer:
+    """Counts the pixels of every actor face seen from camera poses; owns its GL context.
+
+    ``geometry``: what to draw. ``backend``: ``egl``, ``osmesa``, ``glfw`` or ``None`` (auto).
+    ``reduction``: ``readback`` or ``compute`` for the planning path. ``occlusion_test``: skip
+    views whose actors are all hidden behind one map box (an exact CPU pre-test).
+    """
+
+    def __init__(self, geometry: SceneGeometry, backend: str | None = None, reduction: str = "readback",
+                 occlusion_test: bool = True):
+        if reduction not in REDUCTIONS:
+            raise ValueError(f"reduction must be one of {REDUCTIONS}, got {reduction!r}")
+        self.geometry = geometry
+        self.reduction = reduction
+        self.occlusion_test = occlusion_test
+        self._objects: list = []
+        self._targets: dict[tuple[int, int], _Target] = {}
+        self._color_targets: dict[tuple[int, int], tuple] = {}
+        self._gl: GLContext | None = create_context(backend)
+        self.ctx = self._gl.ctx
+        try:
+            self._setup(self.ctx)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- set-up ---------------------------------------------------------------------------------
+
+    def _keep(self, obj):
+        self._objects.append(obj)
+        return obj
+
+    def _setup(self, ctx: moderngl.Context) -> None:
+        geo = self.geometry
+        self.n_faces = geo.n_faces
+        # IDs are view base + face + 1 over a whole batch (see _ViewTable): 32-bit
+        self._id_dtype = "u4"
+        src = {n: shader_source(n) for n in SHADER_FILES if n != "count.comp"}
+        color = ("COLOR",)
+        self.map_prog = self._keep(ctx.program(vertex_shader=src["map.vert"], geometry_shader=src["map.geom"],
+                                               fragment_shader=src["id.frag"]))
+        self.actor_prog = self._keep(ctx.program(vertex_shader=src["actor.vert"], fragment_shader=src["id.frag"]))
+        self.map_color = self._keep(ctx.program(vertex_shader=src["map.vert"],
+                                                geometry_shader=shader_source("map.geom", color),
+                                                fragment_shader=src["color.frag"]))
+        self.actor_color = self._keep(ctx.program(vertex_shader=shader_source("actor.vert", color),
+                                                  fragment_shader=src["color.frag"]))
+        self.table = _ViewTable(ctx)
+        for prog in (self.map_prog, self.actor_prog, self.map_color, self.actor_color):
+            prog["views"].value = 0
+        for prog in (self.map_prog, self.map_color):
+            prog["grid"].value = geo.grid_size
+        self.map_color["max_height"].value = float(max(geo.height_map.max(), 1e-6))
+        self.map_color["cull"].value = 0
+
+        self.n_cells = len(geo.cells)
+        cells = geo.cells if self.n_cells else np.zeros((1, 3), np.float32)
+        cell_buf = self._keep(ctx.buffer(np.ascontiguousarray(cells, dtype="f4").tobytes()))
+        self.map_vao = self._keep(ctx.vertex_array(self.map_prog, [(cell_buf, "3f", "in_cell")]))
+        self.map_color_vao = self._keep(ctx.vertex_array(self.map_color, [(cell_buf, "3f", "in_cell")]))
+        # the planning path draws, per eye position, only the cells that may occlude an actor
+        self._cell_index = self._keep(ctx.buffer(reserve=4 * max(self.n_cells, 1)))
+        self.map_subset_vao = self._keep(ctx.vertex_array(self.map_prog, [(cell_buf, "3f", "in_cell")],
+                                                          index_buffer=self._cell_index, index_element_size=4))
+        self.occluders = occluder_boxes(geo.height_map, geo.grid_size)
+        corners_xy = geo.actor_corners[..., :2]  # (T, A, 8, 2)
+        self._actor_centres = corners_xy.mean(axis=2)  # (T, A, 2)
+        self._actor_radii = np.linalg.norm(corners_xy - self._actor_centres[:, :, None], axis=-1).max(axis=2)
+
+        tris = geo.actor_triangles  # (T, n_tri, 3, 3)
+        self.n_actor_vertices = tris.shape[1] * 3
+        pos = self._keep(ctx.buffer(np.ascontiguousarray(tris, dtype="f4").tobytes()))
+        ids = np.repeat(geo.triangle_face + 1, 3).astype("u4")
+        id_buf = self._keep(ctx.buffer(np.tile(ids, geo.horizon).tobytes()))
+        # per-vertex colour and flat normal, only for rendered images
+        face_color = ACTOR_COLORS[geo.face_actor % len(ACTOR_COLORS)]
+        col = np.repeat(face_color[geo.triangle_face], 3, axis=0).astype("f4")
+        col_buf = self._keep(ctx.buffer(np.tile(col, (geo.horizon, 1)).tobytes()))
+        nrm = np.repeat(_triangle_normals(tris.astype(np.float64)), 3, axis=1).astype("f4")
+        nrm_buf = self._keep(ctx.buffer(np.ascontiguousarray(nrm).tobytes()))
+        self.actor_vao = self._keep(ctx.vertex_array(self.actor_prog, [(pos, "3f", "in_pos"), (id_buf, "u", "in_id")]))
+        self.actor_color_vao = self._keep(ctx.vertex_array(
+            self.actor_color, [(pos, "3f", "in_pos"), (col_buf, "3f", "in_color"), (nrm_buf, "3f", "in_normal")]))
+        # images only: a ground plane under the map (it never occludes an actor, so counting skips it)
+        gx, gy = geo.height_map.shape[0] * geo.grid_size, geo.height_map.shape[1] * geo.grid_size
+        ground = np.array([[0, 0, 0], [gx, 0, 0], [gx, gy, 0], [0, 0, 0], [gx, gy, 0], [0, gy, 0]], dtype="f4")
+        g_pos = self._keep(ctx.buffer(ground.tobytes()))
+        g_col = self._keep(ctx.buffer(np.tile(np.array([0.62, 0.68, 0.52], "f4"), (6, 1)).tobytes()))
+        g_nrm = self._keep(ctx.buffer(np.tile(np.array([0.0, 0.0, 1.0], "f4"), (6, 1)).tobytes()))
+        self.ground_vao = self._keep(ctx.vertex_array(
+            self.actor_color, [(g_pos, "3f", "in_pos"), (g_col, "3f", "in_color"), (g_nrm, "3f", "in_normal")]))
+
+        self._count_prog = None
+        if self.reduction == "compute":
+            if ctx.version_code < 430:
+                raise RuntimeError(f"reduction='compute' needs OpenGL 4.3, this context has {ctx.version_code}")
+            self._count_prog = self._keep(ctx.compute_shader(shader_source("count.comp")))
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+
+    def _target(self, size: tuple[int, int]) -> _Target:
+        t = self._targets.get(size)
+        if t is None:
+            t = _Target(self.ctx, size, self._id_dtype, texture=self.reduction == "compute")
+            self._targets[size] = t
+        return t
+
+    # -- lifetime -------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Release every GL object and the context (idempotent)."""
+        if self._gl is None:
+            return
+        for t in self._targets.values():
+            t.release()
+        self._targets.clear()
+        for fbo, objs in self._color_targets.values():
+            fbo.release()
+            for o in objs:
+                o.release()
+        self._color_targets.clear()
+        if hasattr(self, "table"):
+            self.table.release()
+        for obj in reversed(self._objects):
+            obj.release()
+        self._objects.clear()
+        gl, self._gl = self._gl, None
+        gl.release()
+
+    def __enter__(self) -> "Renderer":
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    @property
+    def backend(self) -> str:
+        return self._gl.backend if self._gl else "closed"
+
+    @property
+    def info(self) -> dict:
+        return {"backend": self.backend, "renderer": self.ctx.info.get("GL_RENDERER"),
+                "version": self.ctx.info.get("GL_VERSION")}
+
+    # -- counting -------------------------------------------------------------------------------
+
+    def _check(self, poses: np.ndarray, t: int) -> np.ndarray:
+        if self._gl is None:
+            raise RuntimeError("the renderer is closed")
+        poses = np.asarray(poses, dtype=np.float64)
+        if poses.ndim != 2 or poses.shape[1] != 4:
+            raise ValueError(f"poses must be (n, 4) x, y, z, yaw; got shape {poses.shape}")
+        if not np.isfinite(poses).all():
+            raise ValueError("poses must be finite")
+        if not 0 <= t < self.geometry.horizon:
+            raise ValueError(f"time step {t} out of range 0..{self.geometry.horizon - 1}")
+        return poses
+
+    def counts(self, camera: Camera, poses: np.ndarray, t: int, reference: bool = False) -> np.ndarray:
+        """``(n, n_faces) int64`` pixels of each face at render resolution, for poses ``(n, 4)`` at step ``t``.
+
+        ``reference=True`` uses the plain full-frame path (same answer, much slower).
+        """
+        poses = self._check(poses, t)
+        out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
+        mvp = mvp_matrices(camera, poses)
+        step = _ViewTable.ROWS
+        for s in range(0, len(poses), step):
+            part = slice(s, s + step)
+            if reference:
+                out[part] = self._counts_reference(camera, mvp[part], poses[part], t)
+            else:
+                out[part] = self._counts_fast(camera, mvp[part], poses[part], t)
+        return out
+
+    def _draw_actors(self, view: int, t: int) -> None:
+        self.actor_prog["view"].value = view
+        self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices, first=t * self.n_actor_vertices)
+
+    def _counts_reference(self, camera: Camera, mvp: np.ndarray, poses: np.ndarray, t: int) -> np.ndarray:
+        n = len(poses)
+        target = self._target(camera.render_size)
+        out = np.zeros((n, self.n_faces), dtype=np.int64)
+        full = np.tile([-1.0, -1.0, 1.0, 1.0], (n, 1))
+        self.table.upload(mvp, full, poses[:, :3], np.zeros(n))
+        self.table.texture.use(0)
+        self.map_prog["cull"].value = 0
+        target.fbo.use()
+        self.ctx.scissor = None
+        for k in range(n):
+            target.fbo.clear(depth=1.0)
+            if self.n_cells:
+                self.map_prog["view"].value = k
+                self.map_vao.render(moderngl.POINTS, vertices=self.n_cells)
+            self._draw_actors(k, t)
+            target.fbo.read_into(target.host, components=1, dtype=target.dtype)
+            out[k] = np.bincount(target.host, minlength=self.n_faces + 1)[1:]
+        return out
+
+    def _counts_fast(self, camera: Camera, mvp: np.ndarray, poses: np.ndarray, t: int) -> np.ndarray:
+        size = camera.render_size
+        out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
+        cull = cull_views(mvp, self.geometry.actor_corners[t], size, camera.near)
+        shown = cull.actor_visible  # (n, A): actors that may cover a pixel of the view
+        eyes_all = poses[:, :3]
+        if self.occlusion_test and len(self.occluders) and cull.visible.any():
+            # the test depends on the eye position only: run it once per distinct position
+            cand = np.flatnonzero(cull.visible)
+            uniq, inv = np.unique(eyes_all[cand], axis=0, return_inverse=True)
+            hidden = hidden_actors(uniq, self.geometry.actor_corners[t], self.occluders)[inv.reshape(-1)]
+            shown = shown.copy()
+            shown[cand] &= ~hidden
+        idx = np.flatnonzero(shown.any(axis=1))
+        if not len(idx):
+            return out
+        target = self._target(size)
+        w, h = size
+        rects = cull.rects[idx]  # union over frustum-visible actors, hidden ones included
+        ndc = np.empty((len(idx), 4))
+        ndc[:, 0] = 2.0 * rects[:, 0] / w - 1.0
+        ndc[:, 1] = 2.0 * rects[:, 1] / h - 1.0
+        ndc[:, 2] = 2.0 * (rects[:, 0] + rects[:, 2]) / w - 1.0
+        ndc[:, 3] = 2.0 * (rects[:, 1] + rects[:, 3]) / h - 1.0
+        eyes = eyes_all[idx]
+        self.table.upload(mvp[idx], ndc, eyes, cull.max_w[idx], id_stride=self.n_faces + 1)
+        self.table.texture.use(0)
+        self.map_prog["cull"].value = 1
+
+        # map cells that may occlude an actor, per distinct eye position (shared by its headings)
+        first = count = None
+        if self.n_cells:
+            uniq, inv = np.unique(eyes, axis=0, return_inverse=True)
+            inv = inv.reshape(-1)
+            rel = relevant_cells(uniq, self._actor_centres[t], self._actor_radii[t], self.geometry.cells,
+                                 self.geometry.grid_size)  # (P, C)
+            pos_index, cell_index = np.nonzero(rel)
+            per_pos = np.bincount(pos_index, minlength=len(uniq))
+            starts = np.concatenate([[0], np.cumsum(per_pos)[:-1]])
+            self._cell_index.orphan(max(4 * len(cell_index), 4))
+            if len(cell_index):
+                self._cell_index.write(cell_index.astype("u4").tobytes())
+            first, count = starts[inv], per_pos[inv]
+
+        # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
+        # pixels can count; hidden actors' pixels are provably zero).
+        units = []
+        actor_rects = cull.actor_rects[idx]
+        shown = shown[idx]
+        for k in range(len(idx)):
+            for rect in disjoint_cover(actor_rects[k][shown[k]]):
+                units.append((k, rect))
+        target.fbo.use()
+        if self.reduction == "compute":
+            counts = self._reduce_compute(target, len(idx), units, first, count, t)
+        else:
+            counts = self._reduce_readback(target, len(idx), units, first, count, t)
+        self.ctx.scissor = None
+        out[idx] = counts[:, 1:]
+        return out
+
+    def _draw_view(self, target: _Target, k: int, rect, first, count, t: int) -> None:
+        self.ctx.scissor = rect
+        target.fbo.clear(depth=1.0)
+        if count is not None and count[k]:
+            self.map_prog["view"].value = k
+            self.map_subset_vao.render(moderngl.POINTS, vertices=int(count[k]), first=int(first[k]))
+        self._draw_actors(k, t)
+
+    HOST_PIXELS = 1 << 22  # read-back buffer: 4 Mpx (16 MB) before a bincount flush
+
+    def _reduce_readback(self, target: _Target, n_views: int, units, first, count, t: int) -> np.ndarray:
+        """Read back each pass's rectangle into one host buffer; one bincount over it gives the
+        (view, face) counts because the IDs carry their view's base."""
+        nf1 = self.n_faces + 1
+        total = np.zeros(n_views * nf1, dtype=np.int64)
+        biggest = max(r[2] * r[3] for _, r in units)
+        host = getattr(self, "_host", None)
+        if host is None or len(host) < biggest:
+            host = self._host = np.empty(max(self.HOST_PIXELS, biggest), dtype=np.uint32)
+        fill = 0
+        for k, rect in units:
+            area = rect[2] * rect[3]
+            if fill + area > len(host):
+                total += np.bincount(host[:fill], minlength=n_views * nf1)
+                fill = 0
+            self._draw_view(target, k, rect, first, count, t)
+            target.fbo.read_into(host, viewport=rect, components=1, dtype="u4", write_offset=fill * 4)
+            fill += area
+        if fill:
+            total += np.bincount(host[:fill], minlength=n_views * nf1)
+        return total.reshape(n_views, nf1)
+
+    def _reduce_compute(self, target: _Target, n_views: int, units, first, count, t: int) -> np.ndarray:
+        """Add each pass's rectangle into a storage buffer with a compute shader; read it once."""
+        nf1 = self.n_faces + 1
+        ctx = self.ctx
+        ssbo = ctx.buffer(reserve=n_views * nf1 * 4)
+        try:
+            ssbo.clear()
+            target.color.bind_to_image(0, read=True, write=False)
+            ssbo.bind_to_storage_buffer(1)
+            prog = self._count_prog
+            for k, rect in units:
+                self._draw_view(target, k, rect, first, count, t)
+                prog["rect"].value = rect
+                prog.run(group_x=math.ceil(rect[2] / 16), group_y=math.ceil(rect[3] / 16))
+                ctx.memory_barrier()
+            ctx.finish()
+            return np.frombuffer(ssbo.read(), dtype=np.uint32).reshape(n_views, nf1).astype(np.int64)
+        finally:
+            ssbo.release()
+
+    # -- images ---------------------------------------------------------------------------------
+
+    def _single_view(self, camera: Camera, pose, t: int) -> np.ndarray:
+        poses = self._check(np.asarray(pose, dtype=np.float64).reshape(1, 4), t)
+        self.table.upload(mvp_matrices(camera, poses), np.array([[-1.0, -1.0, 1.0, 1.0]]), poses[:, :3],
+                          np.zeros(1))
+        self.table.texture.use(0)
+        self.ctx.scissor = None
+        return poses
+
+    def ids(self, camera: Camera, pose, t: int) -> np.ndarray:
+        """``(height, width) int64`` face ID image (face index + 1, 0 = none), top row first; the
+        reference path's full frame."""
+        self._single_view(camera, pose, t)
+        target = self._target(camera.render_size)
+        target.fbo.use()
+        target.fbo.clear(depth=1.0)
+        self.map_prog["cull"].value = 0
+        if self.n_cells:
+            self.map_prog["view"].value = 0
+            self.map_vao.render(moderngl.POINTS, vertices=self.n_cells)
+        self._draw_actors(0, t)
+        target.fbo.read_into(target.host, components=1, dtype=target.dtype)
+        w, h = camera.render_size
+        return target.host.reshape(h, w)[::-1].astype(np.int64)
+
+    def image(self, camera: Camera, pose, t: int, size: tuple[int, int] | None = None) -> np.ndarray:
+        """``(height, width, 3) uint8`` colour first-person view: actors coloured per actor with
+        face shading, the map shaded by height, sky blue; top row first."""
+        self._single_view(camera, pose, t)
+        size = size or camera.render_size
+        entry = self._color_targets.get(size)
+        if entry is None:
+            tex = self.ctx.texture(size, 4)
+            depth = self.ctx.depth_renderbuffer(size)
+            fbo = self.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
+            entry = (fbo, (tex, depth))
+            self._color_targets[size] = entry
+        fbo = entry[0]
+        fbo.use()
+        fbo.clear(0.62, 0.78, 0.92, 1.0, depth=1.0)
+        self.actor_color["view"].value = 0
+        self.ground_vao.render(moderngl.TRIANGLES)
+        if self.n_cells:
+            self.map_color["view"].value = 0
+            self.map_color_vao.render(moderngl.POINTS, vertices=self.n_cells)
+        self.actor_color["view"].value = 0
+        self.actor_color_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices,
+                                    first=t * self.n_actor_vertices)
+        data = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(size[1], size[0], 3)
+        return data[::-1].copy()

@@ -1,0 +1,85 @@
+#version 330
+// Extrudes a height-map cell (i, j, h) into the solid box [i, i+1) g x [j, j+1) g x [0, h].
+//
+// cull == 0 (reference path): all six faces of every box.
+// cull == 1 (planning path): emit nothing for a box that cannot change an actor pixel inside the
+// scissor rectangle, and only the faces turned towards the eye. Both are exact:
+//  - every corner outside one side of `rect` (a half-space test in homogeneous clip coordinates,
+//    so it holds for the whole convex box, even across w = 0): no fragment inside the scissor;
+//  - every corner farther than `max_w` (beyond the farthest actor corner, with a margin): the box
+//    loses every depth test against an actor fragment;
+//  - a face whose outward normal points away from the eye is hidden behind its own box. When the
+//    eye is inside a box all its faces are drawn (the camera then sees nothing, as the reference).
+layout(points) in;
+layout(triangle_strip, max_vertices = 24) out;
+
+in vec3 v_cell[];
+
+// Per-view data, one row of 6 RGBA32F texels per view (see render/renderer.py, _ViewTable):
+// texels 0-3 the clip-from-world matrix columns, 4 the scissor rectangle in NDC (x0, y0, x1, y1),
+// 5 the eye position and max_w, 6 the view's ID base (x).
+uniform sampler2D views;
+uniform int view;
+uniform float grid;
+uniform int cull;
+
+flat out uint v_id;      // the view's ID base: the map is face 0 of its view
+#ifdef COLOR
+flat out vec3 v_color;
+flat out vec3 v_normal;
+uniform float max_height;
+#endif
+
+vec4 P[8];   // corner k: bit 0 -> x1, bit 1 -> y1, bit 2 -> top
+uint id_base;
+
+void quad(int a, int b, int c, int d, vec3 n) {
+    // a, b, c, d counter-clockwise seen from outside
+#ifdef COLOR
+    float shade = 0.35 + 0.65 * clamp(v_cell[0].z / max_height, 0.0, 1.0);
+    v_color = vec3(0.62, 0.6, 0.66) * shade;
+    v_normal = n;
+#endif
+    v_id = id_base; gl_Position = P[a]; EmitVertex();
+    v_id = id_base; gl_Position = P[b]; EmitVertex();
+    v_id = id_base; gl_Position = P[d]; EmitVertex();
+    v_id = id_base; gl_Position = P[c]; EmitVertex();
+    EndPrimitive();
+}
+
+void main() {
+    mat4 mvp = mat4(texelFetch(views, ivec2(0, view), 0), texelFetch(views, ivec2(1, view), 0),
+                    texelFetch(views, ivec2(2, view), 0), texelFetch(views, ivec2(3, view), 0));
+    vec4 rect = texelFetch(views, ivec2(4, view), 0);
+    vec4 eye_w = texelFetch(views, ivec2(5, view), 0);
+    vec3 eye = eye_w.xyz;
+    float max_w = eye_w.w;
+    id_base = uint(texelFetch(views, ivec2(6, view), 0).x);
+    float x0 = v_cell[0].x * grid, x1 = x0 + grid;
+    float y0 = v_cell[0].y * grid, y1 = y0 + grid;
+    float h = v_cell[0].z;
+    for (int k = 0; k < 8; k++) {
+        vec3 p = vec3((k & 1) != 0 ? x1 : x0, (k & 2) != 0 ? y1 : y0, (k & 4) != 0 ? h : 0.0);
+        P[k] = mvp * vec4(p, 1.0);
+    }
+    bool all_faces = true;
+    if (cull != 0) {
+        bool left = true, right = true, below = true, above = true, far = true;
+        for (int k = 0; k < 8; k++) {
+            vec4 q = P[k];
+            left = left && (q.x < rect.x * q.w);
+            right = right && (q.x > rect.z * q.w);
+            below = below && (q.y < rect.y * q.w);
+            above = above && (q.y > rect.w * q.w);
+            far = far && (q.w > max_w);
+        }
+        if (left || right || below || above || far) return;
+        all_faces = eye.x > x0 && eye.x < x1 && eye.y > y0 && eye.y < y1 && eye.z > 0.0 && eye.z < h;
+    }
+    if (all_faces || eye.z > h)   quad(4, 5, 7, 6, vec3(0.0, 0.0, 1.0));   // top
+    if (all_faces || eye.z < 0.0) quad(0, 2, 3, 1, vec3(0.0, 0.0, -1.0));  // bottom
+    if (all_faces || eye.x > x1)  quad(1, 3, 7, 5, vec3(1.0, 0.0, 0.0));   // +x
+    if (all_faces || eye.x < x0)  quad(2, 0, 4, 6, vec3(-1.0, 0.0, 0.0));  // -x
+    if (all_faces || eye.y > y1)  quad(3, 2, 6, 7, vec3(0.0, 1.0, 0.0));   // +y
+    if (all_faces || eye.y < y0)  quad(0, 1, 5, 4, vec3(0.0, -1.0, 0.0));  // -y
+}
