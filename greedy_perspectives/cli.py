@@ -77,7 +77,7 @@ def scenario_validate(paths: tuple[str, ...]) -> None:
             failed += 1
             continue
         click.echo(f"ok: {sc.path} ({sc.name}: {sc.n_robots} robots, {sc.n_actors} actors, "
-                   f"{sc.horizon} steps, {sc.n_starts} start configurations)")
+                   f"{sc.horizon} steps, {sc.n_starts} start configuration{'s' if sc.n_starts != 1 else ''})")
     if failed:
         sys.exit(2)
 
@@ -275,6 +275,97 @@ def render(scenario_path: str, robot: int, t: int, state: str | None, pose: str 
         click.echo(f"  {names[i]:<22} {areas[i]:>8.3f} {d[i]:>12.1f}")
     seen = int((d > 0).sum())
     click.echo(f"  {seen} of {len(d)} faces seen; view reward sum_f sqrt(density) = {view_reward(d[None]):.1f}")
+
+
+# ----------------------------------------------------------------------------------------------
+# plan
+# ----------------------------------------------------------------------------------------------
+
+
+def parse_starts(text: str, n_starts: int) -> list[int]:
+    """``all``, ``3``, ``0-2`` or ``0,4,7`` -> start configuration indices (validated)."""
+    text = text.strip().lower()
+    if text == "all":
+        return list(range(n_starts))
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            if "-" in part:
+                a, b = part.split("-", 1)
+                out.extend(range(int(a), int(b) + 1))
+            else:
+                out.append(int(part))
+    except ValueError:
+        raise click.BadParameter(f"expected 'all', K, K-L or K,L,...; got {text!r}", param_hint="--start") from None
+    bad = [k for k in out if not 0 <= k < n_starts]
+    if bad or not out:
+        raise click.BadParameter(f"start configurations are 0..{n_starts - 1}; got {text!r}", param_hint="--start")
+    return list(dict.fromkeys(out))
+
+
+_PLAN_HEAD = (f"{'start':>5} {'per-robot Rv':>12} {'r_c':>4} {'env':>4} {'pairs':>5} {'objective':>11} "
+              f"{'render s':>8} {'build s':>8} {'solve s':>8} {'total s':>8} {'states':>8} {'hits':>8}")
+
+
+def _plan_row(rec: dict) -> str:
+    sec = rec["seconds"]
+    start = "-" if rec["start"] is None else str(rec["start"])
+    return (f"{start:>5} {rec['per_robot_view_reward']:>12.1f} {rec['collision_rate']:>4} {rec['env_collisions']:>4} "
+            f"{rec['inter_robot_collisions']:>5} {rec['objective']:>11.1f} {sec['render']:>8.3f} {sec['build']:>8.3f} "
+            f"{sec['solve']:>8.3f} {sec['total']:>8.3f} {sum(rec['states_explored']):>8} {rec['cache']['hits']:>8}")
+
+
+@cli.command("plan")
+@click.argument("scenario_path", metavar="SCENARIO")
+@click.option("--planner", type=click.Choice(["sequential", "nocol", "round-robin", "formation"]),
+              default="sequential", show_default=True,
+              help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation.")
+@click.option("--start", "starts", default="0", show_default=True,
+              help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
+@click.option("--compat", type=click.Choice(["paper", "authors-code"]), default="paper", show_default=True,
+              help="authors-code reproduces the authors' code where it deviates from the paper.")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
+def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
+    """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
+    import json
+    from pathlib import Path
+
+    from .experiments import run_plan, run_record, run_stem, write_run
+    from .oracle import RewardOracle
+
+    sc = scenario_mod.load(scenario_path)
+    if planner == "formation":
+        if sc.formation is None:
+            raise click.UsageError(f"scenario {sc.name!r} has no formation section")
+        ks: list[int | None] = [None]
+    else:
+        ks = list(parse_starts(starts, sc.n_starts))
+    if not as_json:
+        click.echo(f"{sc.name}: {planner} ({compat}), {sc.n_robots} robots, {sc.n_actors} actors, {sc.horizon} steps")
+        click.echo(_PLAN_HEAD)
+    records = []
+    with RewardOracle(sc) as oracle:
+        for k in ks:
+            result, metrics = run_plan(sc, oracle, planner, k, compat=compat)
+            rec = run_record(result, metrics, sc)
+            records.append(rec)
+            if out:
+                write_run(out, rec, result)
+                from .figures import birdseye
+
+                birdseye(sc, result, Path(out) / f"{run_stem(sc.name, planner, k, compat)}.png")
+            if as_json:
+                click.echo(json.dumps(rec, sort_keys=True))
+            else:
+                click.echo(_plan_row(rec))
+    if not as_json and len(records) > 1:
+        v = np.array([r["per_robot_view_reward"] for r in records])
+        rc = np.array([r["collision_rate"] for r in records])
+        click.echo(f"{'mean':>5} {v.mean():>12.1f} {rc.mean():>4.1f}   (pstdev {v.std():.1f} over {len(v)} starts)")
+    if out and not as_json:
+        click.echo(f"wrote {len(records)} run(s) to {out}")
 
 
 # ----------------------------------------------------------------------------------------------

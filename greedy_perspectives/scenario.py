@@ -317,7 +317,7 @@ def _show(v: Any) -> str:
 
 
 class _Node:
-    """A mapping being read, with its key path for messages and a record of the keys used."""
+    """A mapping being read, with its key path for messages."""
 
     def __init__(self, data: Any, path: str, file: str):
         self.file = file
@@ -325,7 +325,6 @@ class _Node:
         if not isinstance(data, Mapping):
             raise ScenarioError(file, path or "(top level)", f"expected a mapping, got {_show(data)} ({_type_name(data)})")
         self.data = data
-        self.used: set[str] = set()
 
     def key(self, k: str) -> str:
         return f"{self.path}.{k}" if self.path else k
@@ -334,7 +333,6 @@ class _Node:
         return ScenarioError(self.file, self.key(k), message)
 
     def raw(self, k: str, default: Any = _MISSING, expected: str = "") -> Any:
-        self.used.add(k)
         if k not in self.data or self.data[k] is None:
             if default is _MISSING:
                 raise self.error(k, f"missing ({expected})" if expected else "missing")
@@ -344,7 +342,6 @@ class _Node:
     def number(self, k: str, *, default: Any = _MISSING, minimum: float | None = None,
                positive: bool = False, integer: bool = False) -> Any:
         if default is not _MISSING and self.data.get(k) is None:
-            self.used.add(k)
             return default
         v = self.raw(k, _MISSING, _expected(integer, minimum, positive))
         return _check_number(v, self.file, self.key(k), integer=integer, minimum=minimum, positive=positive)
@@ -373,10 +370,11 @@ class _Node:
             raise self.error(k, f"expected {expected}, got {_show(v)} ({_type_name(v)})")
         return v
 
-    def finish(self, allowed: Sequence[str]) -> None:
-        """Reject keys nobody read, with a did-you-mean suggestion."""
+    def check(self, allowed: Sequence[str]) -> None:
+        """Reject keys not in ``allowed``, with a did-you-mean suggestion (before anything is read,
+        so a misspelt required key is reported as misspelt, not as missing)."""
         for k in self.data:
-            if k not in self.used:
+            if k not in allowed:
                 name = str(k)
                 close = difflib.get_close_matches(name, list(allowed), n=1, cutoff=0.6)
                 hint = f" (did you mean '{close[0]}'?)" if close else f" (expected one of: {', '.join(allowed)})"
@@ -435,6 +433,7 @@ _SHAPE_KEYS = {"box": ("type", "width", "length", "height"), "cylinder": ("type"
 
 
 def _camera(node: _Node) -> Camera:
+    node.check(_CAMERA_KEYS)
     cam = Camera(
         focal=node.number("focal", positive=True),
         width=node.number("width", positive=True, integer=True),
@@ -444,7 +443,6 @@ def _camera(node: _Node) -> Camera:
         near=node.number("near", default=0.1, positive=True),
         far=node.number("far", default=1000.0, positive=True),
     )
-    node.finish(_CAMERA_KEYS)
     if cam.far <= cam.near:
         raise node.error("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
     if cam.render_scale > 1:
@@ -480,6 +478,7 @@ def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
 
 
 def _world(node: _Node, base: Path) -> World:
+    node.check(_WORLD_KEYS)
     hm, rel = _height_map(node, base)
     world = World(
         height_map=hm,
@@ -489,11 +488,11 @@ def _world(node: _Node, base: Path) -> World:
         horizon=node.number("horizon", minimum=1, integer=True),
         height_map_file=rel,
     )
-    node.finish(_WORLD_KEYS)
     return world
 
 
 def _motion(node: _Node, time_step: float) -> MotionModel:
+    node.check(_MOTION_KEYS)
     headings = node.number("headings", minimum=1, integer=True)
     per_step = [k for k in ("max_translation", "max_heading_change") if k in node.data]
     velocity = [k for k in ("max_speed", "max_yaw_rate") if k in node.data]
@@ -507,7 +506,6 @@ def _motion(node: _Node, time_step: float) -> MotionModel:
     else:
         motion = MotionModel(headings, node.number("max_translation", minimum=0),
                              node.number("max_heading_change", minimum=0), "per-step")
-    node.finish(_MOTION_KEYS)
     return motion
 
 
@@ -517,17 +515,18 @@ def _shape(node: _Node) -> Box | Cylinder:
         close = difflib.get_close_matches(kind, list(_SHAPE_KEYS), n=1)
         hint = f" (did you mean '{close[0]}'?)" if close else ""
         raise node.error("type", f"expected 'box' or 'cylinder', got {kind!r}{hint}")
+    node.check(_SHAPE_KEYS[kind])
     if kind == "box":
         shape: Box | Cylinder = Box(node.number("width", positive=True), node.number("length", positive=True),
                                     node.number("height", positive=True))
     else:
         shape = Cylinder(node.number("radius", positive=True), node.number("height", positive=True),
                          node.number("sides", minimum=3, integer=True))
-    node.finish(_SHAPE_KEYS[kind])
     return shape
 
 
 def _actor(node: _Node, index: int, horizon: int) -> Actor:
+    node.check(_ACTOR_KEYS)
     name = node.string("name", default=f"actor{index}")
     shape = _shape(node.child("shape"))
     traj = node.items("trajectory", "a list of [x, y, theta] poses")
@@ -535,23 +534,23 @@ def _actor(node: _Node, index: int, horizon: int) -> Actor:
     if len(traj) != horizon:
         raise ScenarioError(node.file, key, f"{len(traj)} poses, horizon is {horizon}")
     poses = [_number_list(p, node.file, f"{key}[{i}]", 3, "[x, y, theta]") for i, p in enumerate(traj)]
-    node.finish(_ACTOR_KEYS)
     return Actor(name=name, shape=shape, trajectory=_readonly(np.array(poses, dtype=np.float64).reshape(horizon, 3)))
 
 
 def _robot(node: _Node, index: int) -> Robot:
+    node.check(_ROBOT_KEYS)
     name = node.string("name", default=f"robot{index}")
     camera = _camera(node.child("camera"))
     start = node.raw("start", None)
     if start is not None:
         start = tuple(_number_list(start, node.file, node.key("start"), 4, "[x, y, z, theta]"))
-    node.finish(_ROBOT_KEYS)
     return Robot(name=name, camera=camera, start=start)
 
 
 def _planner(node: _Node | None) -> PlannerSettings:
     if node is None:
         return PlannerSettings()
+    node.check(_PLANNER_KEYS)
     d = PlannerSettings()
     p = PlannerSettings(
         stationary_reward=node.number("stationary_reward", default=d.stationary_reward, minimum=0),
@@ -559,13 +558,13 @@ def _planner(node: _Node | None) -> PlannerSettings:
         round_robin_iterations=node.number("round_robin_iterations", default=d.round_robin_iterations,
                                            minimum=1, integer=True),
     )
-    node.finish(_PLANNER_KEYS)
     return p
 
 
 def _formation(node: _Node | None) -> FormationSettings | None:
     if node is None:
         return None
+    node.check(_FORMATION_KEYS)
     f = FormationSettings(
         robots_per_actor=node.number("robots_per_actor", minimum=1, integer=True),
         radius=node.number("radius", positive=True),
@@ -573,7 +572,6 @@ def _formation(node: _Node | None) -> FormationSettings | None:
         orientations=node.number("orientations", default=8, minimum=1, integer=True),
         camera=_camera(node.child("camera")),
     )
-    node.finish(_FORMATION_KEYS)
     return f
 
 
@@ -698,6 +696,7 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
     file = str(path)
     base = path.parent
     top = _Node(data, "", file)
+    top.check(_TOP_KEYS)
     name = top.string("name", default=base.name or path.stem)
     description = top.string("description", default="")
     world = _world(top.child("world"), base)
@@ -738,7 +737,6 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
         configs = [np.array([r.start for r in robots], dtype=np.float64)]
         _check_starts(configs, world, file, lambda k, r: f"robots[{r}].start")
         starts_file = ""
-    top.finish(_TOP_KEYS)
     return Scenario(
         name=name,
         description=description,

@@ -172,10 +172,12 @@ def test_unknown_key_suggests_the_close_one(scenario_copy):
     folder, data, write = scenario_copy()
     data["world"]["horizn"] = data["world"].pop("horizon")
     p = write()
-    assert _error(p) == f"{p}: world.horizon: missing (an integer >= 1)"
-    data["world"]["horizon"] = 15
-    p = write()
+    # a misspelt required key is reported as misspelt, not as missing
     assert _error(p) == f"{p}: world.horizn: unknown key (did you mean 'horizon'?)"
+    del data["world"]["horizn"]
+    data["wrld"] = {}
+    p = write()
+    assert _error(p) == f"{p}: wrld: unknown key (did you mean 'world'?)"
 
 
 def test_unknown_key_in_shape(scenario_copy):

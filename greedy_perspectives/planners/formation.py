@@ -1,0 +1,125 @@
+"""The formation baseline (paper section "Formation Planning"; REFERENCE.md "Formation baseline").
+
+Every actor gets the same number ``m`` of robots. Robot ``j`` of actor ``a``'s group sits at the
+angle ``j * phi`` in the actor's frame, at the formation radius and height, heading
+``j * phi + pi/2`` so that its camera faces the actor; ``phi = pi/2`` for ``m = 2`` and ``2 pi / m``
+otherwise. At each step every formation rotates about its actor by one of ``O`` orientations
+``2 pi o / O``, chosen jointly to maximise the view reward of all actors (paper eq. view_reward with
+every formation robot). The baseline ignores the motion model, the start poses and all collisions.
+
+``compat="authors-code"`` reproduces the authors' code instead: the orientation maximises the
+plain sum of the densities (no square root) of the first actor's faces seen by the first actor's
+group, and only that group is optimised (a loop-bound bug); the other groups keep orientation 0.
+
+Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import time
+
+import numpy as np
+
+from ..oracle import view_reward
+from ..scenario import Scenario
+from . import PlanResult, RobotPlan
+
+__all__ = ["plan_formation", "formation_poses", "separation_angle"]
+
+_EXHAUSTIVE_LIMIT = 1 << 21  # joint orientations searched exhaustively up to this many combinations
+
+
+def separation_angle(m: int) -> float:
+    """Paper: ``phi = pi / 2`` for two robots, ``2 pi / m`` otherwise."""
+    return math.pi / 2 if m == 2 else 2.0 * math.pi / m
+
+
+def formation_poses(scenario: Scenario, t: int, orientations: int | None = None) -> np.ndarray:
+    """``(n_actors, O, m, 4) float64`` poses ``x, y, z, yaw`` of every formation robot at step ``t``
+    for every orientation ``o`` (rotation ``2 pi o / O`` of the formation about its actor)."""
+    f = scenario.formation
+    if f is None:
+        raise ValueError(f"scenario {scenario.name!r} has no formation section")
+    O = orientations or f.orientations
+    m = f.robots_per_actor
+    phi = separation_angle(m)
+    actors = np.array([a.trajectory[t] for a in scenario.actors])  # (A, 3) x, y, theta
+    ang = (actors[:, 2][:, None, None] + (2.0 * math.pi / O) * np.arange(O)[None, :, None]
+           + phi * np.arange(m)[None, None, :])  # (A, O, m): angle of the robot around its actor
+    out = np.empty(ang.shape + (4,))
+    out[..., 0] = actors[:, 0][:, None, None] + f.radius * np.cos(ang)
+    out[..., 1] = actors[:, 1][:, None, None] + f.radius * np.sin(ang)
+    out[..., 2] = f.height
+    out[..., 3] = ang + math.pi / 2  # the camera looks along -(cos, sin): at the actor
+    return out
+
+
+def _best_joint(group_dens: np.ndarray) -> tuple[tuple[int, ...], float]:
+    """Orientation per group maximising ``sum_f sqrt(sum_a D[a, o_a, f])``; ``D (A, O, F)``."""
+    A, O, F = group_dens.shape
+    if O ** A <= _EXHAUSTIVE_LIMIT:
+        best, best_val = None, -np.inf
+        combos = np.array(list(itertools.product(range(O), repeat=A)), dtype=np.int64)  # lexicographic
+        for s in range(0, len(combos), 8192):
+            c = combos[s:s + 8192]  # (c, A)
+            total = group_dens[np.arange(A)[None, :], c].sum(axis=1)  # (c, F)
+            vals = np.sqrt(total).sum(axis=1)
+            k = int(np.argmax(vals))
+            if vals[k] > best_val:  # strictly greater: the earlier chunk keeps ties
+                best, best_val = tuple(int(v) for v in c[k]), float(vals[k])
+        return best, best_val
+    # too many combinations: coordinate ascent from all zeros, groups in index order, until stable
+    choice = [0] * A
+    while True:
+        changed = False
+        for a in range(A):
+            rest = group_dens[np.arange(A), choice].sum(axis=0) - group_dens[a, choice[a]]
+            vals = np.sqrt(rest[None, :] + group_dens[a]).sum(axis=1)
+            k = int(np.argmax(vals))
+            if vals[k] > vals[choice[a]]:
+                choice[a], changed = k, True
+        if not changed:
+            total = group_dens[np.arange(A), choice].sum(axis=0)
+            return tuple(choice), float(np.sqrt(total).sum())
+
+
+def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanResult:
+    """The formation baseline over the whole horizon (see the module docstring)."""
+    t_start = time.perf_counter()
+    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
+    f = scenario.formation
+    if f is None:
+        raise ValueError(f"scenario {scenario.name!r} has no formation section")
+    A, O, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
+    camera = f.camera
+    face_actor = oracle.face_actor
+    chosen = np.zeros((T, A), dtype=np.int64)
+    poses = np.empty((T, A * m, 4))
+    dens = np.empty((T, A * m, oracle.n_faces), dtype=np.float32)
+    for t in range(T):
+        cand = formation_poses(scenario, t)  # (A, O, m, 4)
+        d = oracle.densities_at(camera, cand.reshape(-1, 4), t).reshape(A, O, m, -1)  # (A, O, m, F)
+        group = d.astype(np.float64).sum(axis=2)  # (A, O, F)
+        if compat == "authors-code":
+            own = group[0][:, face_actor == 0].sum(axis=1)  # (O,) plain sum, first group only
+            choice = (int(np.argmax(own)),) + (0,) * (A - 1)
+        else:
+            choice, _ = _best_joint(group)
+        chosen[t] = choice
+        sel = cand[np.arange(A), list(choice)]  # (A, m, 4)
+        poses[t] = sel.reshape(-1, 4)
+        dens[t] = d[np.arange(A), list(choice)].reshape(A * m, -1)
+    robots = tuple(
+        RobotPlan(name=f"formation{a}.{j}", camera=camera, poses=poses[:, a * m + j], densities=dens[:, a * m + j])
+        for a in range(A) for j in range(m))
+    st = oracle.stats
+    return PlanResult(
+        scenario=scenario.name, planner="formation", start=None, compat=compat, robots=robots,
+        view_reward=np.asarray(view_reward(dens), dtype=np.float64), stationary_reward=0.0,
+        timings={"render": st.render_seconds - stats0[2], "build": 0.0, "solve": 0.0,
+                 "total": time.perf_counter() - t_start},
+        cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
+        info={"orientations": chosen.tolist(), "robots_per_actor": m, "radius": f.radius,
+              "separation": separation_angle(m)})

@@ -1,0 +1,240 @@
+"""Sequential greedy view planning (paper Alg. "Sequential Greedy View Planning") and round robin.
+
+Robots are planned one after the other (default: index order). Robot ``i`` solves its
+single-robot MDP (:mod:`greedy_perspectives.mdp`) where the reward of a state at step ``t`` is the
+marginal view reward of its view on top of the densities the robots before it collect at ``t``
+(paper eq. sequential), plus the stationary reward epsilon for every action that does not
+translate (eq. stationary). Its trajectory is then fixed: its densities join the coverage, and
+with inter-robot constraints its cells are reserved at each step.
+
+Inter-robot constraints (REFERENCE.md, "Discrete planning model"): robot ``i`` may not enter a
+cell held at ``t`` by a robot planned before it, nor the start cell of any other robot at any
+step; so a robot not planned yet can always stay where it starts.
+
+Without constraints this is greedy submodular maximisation over a partition matroid: within 1/2
+of the optimum (Fisher et al. 1978). With them there is no such guarantee.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import mdp
+from ..camera import state_poses
+from ..oracle import marginal_gain, view_reward
+from ..scenario import Scenario
+from . import PlanResult, RobotPlan
+
+__all__ = ["plan_sequential", "plan_round_robin", "stationary_flags"]
+
+
+def stationary_flags(actions: np.ndarray, compat: str = "paper") -> np.ndarray:
+    """``(n,) bool``: which actions ``(dx, dy, dh)`` earn the stationary reward.
+
+    Paper: the action does not translate (``dx == dy == 0``). ``authors-code``: the authors'
+    ``dx + dy == 0``, which also rewards the anti-diagonal moves (REFERENCE.md, "Reward").
+    """
+    a = np.asarray(actions)
+    if compat == "authors-code":
+        return a[:, 0] + a[:, 1] == 0
+    return (a[:, 0] == 0) & (a[:, 1] == 0)
+
+
+class _DensitySource:
+    """Densities for a robot's states; in ``authors-code`` mode, the authors' state-keyed cache.
+
+    Their cache is keyed by state only, so the first robot to explore a state fixes the camera
+    its view is rendered with for every later robot of the run (REFERENCE.md: robots reuse robot
+    0's camera, tilt 1.2, for every state robot 0 explored). This emulates that exactly.
+    """
+
+    def __init__(self, scenario: Scenario, oracle, compat: str):
+        self.oracle = oracle
+        self.shared = compat == "authors-code"
+        nx, ny = scenario.world.shape
+        self.owner = np.full((scenario.horizon, nx, ny, scenario.motion.headings), -1, dtype=np.int16)
+
+    def __call__(self, robot: int, states: np.ndarray) -> np.ndarray:  # states (n, 4) x, y, h, t
+        if not self.shared:
+            return self.oracle.densities(robot, states)
+        x, y, h, t = states.T
+        owner = self.owner[t, x, y, h]
+        new = owner < 0
+        owner = np.where(new, robot, owner)
+        self.owner[t[new], x[new], y[new], h[new]] = robot
+        out = np.empty((len(states), self.oracle.n_faces), dtype=np.float32)
+        for r in np.unique(owner):
+            sel = owner == r
+            out[sel] = self.oracle.densities(int(r), states[sel])
+        return out
+
+
+class _Planner:
+    """State shared by the robots of one sequential (or round-robin) run."""
+
+    def __init__(self, scenario: Scenario, oracle, start: int, constraints: bool, compat: str):
+        self.sc = scenario
+        self.oracle = oracle
+        self.constraints = constraints
+        self.compat = compat
+        self.rule = "authors" if compat == "authors-code" else "paper"
+        self.eps = float(scenario.planner.stationary_reward)
+        self.starts = scenario.start_states(start)  # (N, 3)
+        self.source = _DensitySource(scenario, oracle, compat)
+        self.T = scenario.horizon
+        self.nx, self.ny = scenario.world.shape
+        self.K = scenario.motion.headings
+        self.seconds = {"build": 0.0, "solve": 0.0}
+
+    def reserved_for(self, i: int, others: dict[int, np.ndarray]) -> np.ndarray | None:
+        """``(T, nx, ny) bool`` cells robot ``i`` may not enter: other robots' start cells at every
+        step and the cells of the already planned robots ``others`` (robot -> (T, 3) states)."""
+        if not self.constraints:
+            return None
+        res = np.zeros((self.T, self.nx, self.ny), dtype=bool)
+        for j, (x, y, _h) in enumerate(self.starts):
+            if j != i:
+                res[:, x, y] = True
+        steps = np.arange(self.T)
+        for j, traj in others.items():
+            if j != i:
+                res[steps, traj[:, 0], traj[:, 1]] = True
+        return res
+
+    def solve_robot(self, i: int, coverage: np.ndarray, reserved: np.ndarray | None):
+        """Best trajectory of robot ``i`` given ``coverage (T, n_faces)`` from the other robots."""
+        t0 = time.perf_counter()
+        space = mdp.build(self.sc.world, self.sc.motion, tuple(int(v) for v in self.starts[i]), reserved=reserved)
+        self.seconds["build"] += time.perf_counter() - t0
+        states = space.all_states()  # (n, 4) x, y, h, t; one oracle batch per time step
+        dens = self.source(i, states)  # (n, F) float32
+        gains = marginal_gain(dens, coverage[states[:, 3]])  # (n,) float64
+        reward = np.zeros((self.T, self.nx, self.ny, self.K))
+        x, y, h, t = states.T
+        reward[t, x, y, h] = gains
+        t0 = time.perf_counter()
+        sol = mdp.solve(space, reward, self.eps, self.rule)
+        self.seconds["solve"] += time.perf_counter() - t0
+        index = np.full((self.T, self.nx, self.ny, self.K), -1, dtype=np.int64)
+        index[t, x, y, h] = np.arange(len(states))
+        tr = sol.trajectory
+        steps = np.arange(self.T)
+        traj_dens = dens[index[steps, tr[:, 0], tr[:, 1], tr[:, 2]]]  # (T, F)
+        return sol, traj_dens, space.n_states
+
+    def value_of(self, traj: np.ndarray, dens: np.ndarray, coverage: np.ndarray) -> float:
+        """Robot objective of a fixed trajectory: marginal view rewards plus stationary rewards."""
+        actions = np.diff(traj, axis=0)
+        return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary_flags(actions, self.compat).sum())
+
+    def robot_plan(self, i: int, traj: np.ndarray, dens: np.ndarray, n_states: int) -> RobotPlan:
+        actions = np.diff(traj, axis=0)  # (T-1, 3); the heading column does not matter here
+        robot = self.sc.robots[i]
+        return RobotPlan(name=robot.name, camera=robot.camera, poses=state_poses(self.sc.world, self.K, traj),
+                         densities=dens, states=traj, stationary=stationary_flags(actions, self.compat),
+                         states_explored=int(n_states))
+
+
+def _order(scenario: Scenario, order) -> list[int]:
+    if order is None:
+        return list(range(scenario.n_robots))
+    order = [int(i) for i in order]
+    if sorted(order) != list(range(scenario.n_robots)):
+        raise ValueError(f"order must be a permutation of 0..{scenario.n_robots - 1}, got {order}")
+    return order
+
+
+def _result(p: _Planner, name: str, start: int, plans: dict[int, RobotPlan], t_start: float, stats0,
+            info: dict) -> PlanResult:
+    robots = tuple(plans[i] for i in sorted(plans))
+    dens = np.stack([r.densities for r in robots], axis=1)  # (T, N, F)
+    stationary = p.eps * float(sum(int(r.stationary.sum()) for r in robots))
+    st = p.oracle.stats
+    timings = {"render": st.render_seconds - stats0[2], "build": p.seconds["build"], "solve": p.seconds["solve"],
+               "total": time.perf_counter() - t_start}
+    return PlanResult(scenario=p.sc.name, planner=name, start=start, compat=p.compat, robots=robots,
+                      view_reward=np.asarray(view_reward(dens), dtype=np.float64), stationary_reward=stationary,
+                      timings=timings, cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
+                      info=info)
+
+
+def plan_sequential(scenario: Scenario, oracle, start: int = 0, constraints: bool | None = None,
+                    order=None, compat: str = "paper") -> PlanResult:
+    """Paper Alg. 1 on start configuration ``start``: each robot optimal given those before it.
+
+    ``constraints``: inter-robot collision constraints (default: the scenario's planner setting).
+    ``order``: planning order (default: index order).
+    """
+    t_start = time.perf_counter()
+    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
+    if constraints is None:
+        constraints = scenario.planner.inter_robot_constraints
+    p = _Planner(scenario, oracle, start, bool(constraints), compat)
+    order = _order(scenario, order)
+    coverage = np.zeros((p.T, oracle.n_faces))
+    trajs: dict[int, np.ndarray] = {}
+    plans: dict[int, RobotPlan] = {}
+    values = {}
+    for i in order:
+        sol, dens, n_states = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
+        trajs[i] = np.asarray(sol.trajectory)
+        coverage += dens
+        plans[i] = p.robot_plan(i, trajs[i], dens, n_states)
+        values[i] = sol.value
+    name = "sequential" if constraints else "nocol"
+    return _result(p, name, start, plans, t_start, stats0,
+                   {"order": order, "constraints": bool(constraints), "robot_values": [values[i] for i in order]})
+
+
+def plan_round_robin(scenario: Scenario, oracle, start: int = 0, rounds: int | None = None,
+                     constraints: bool | None = None, order=None, compat: str = "paper") -> PlanResult:
+    """Sequential planning, then up to ``rounds`` rounds (default: the scenario's
+    ``round_robin_iterations``) re-planning each robot given all the others.
+
+    A robot's new plan replaces the old one only if its objective given the others is strictly
+    higher (by more than 1e-9 relative), so the joint objective never decreases and equal-valued
+    alternatives never cycle; it stops early after a round without improvement.
+    """
+    t_start = time.perf_counter()
+    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
+    if constraints is None:
+        constraints = scenario.planner.inter_robot_constraints
+    if rounds is None:
+        rounds = scenario.planner.round_robin_iterations
+    if rounds < 1:
+        raise ValueError(f"rounds must be >= 1, got {rounds}")
+    p = _Planner(scenario, oracle, start, bool(constraints), compat)
+    order = _order(scenario, order)
+    coverage = np.zeros((p.T, oracle.n_faces))
+    trajs: dict[int, np.ndarray] = {}
+    dens: dict[int, np.ndarray] = {}
+    explored: dict[int, int] = {}
+    for i in order:  # the first pass is the sequential planner
+        sol, d, n = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
+        trajs[i], dens[i], explored[i] = np.asarray(sol.trajectory), d, n
+        coverage += d
+    objectives = [float(view_reward(np.stack([dens[i] for i in order], axis=1)).sum())]
+    changes = []
+    done = 1
+    for r in range(1, rounds):
+        improved = 0
+        for i in order:
+            others = coverage - dens[i]
+            old = p.value_of(trajs[i], dens[i], others)
+            sol, d, n = p.solve_robot(i, others, p.reserved_for(i, trajs))
+            explored[i] = n
+            if sol.value > old + 1e-9 * max(1.0, abs(old)):
+                trajs[i], dens[i] = np.asarray(sol.trajectory), d
+                coverage = others + d
+                improved += 1
+        done = r + 1
+        changes.append(improved)
+        objectives.append(float(view_reward(np.stack([dens[i] for i in order], axis=1)).sum()))
+        if not improved:
+            break
+    plans = {i: p.robot_plan(i, trajs[i], dens[i], explored[i]) for i in order}
+    return _result(p, "round-robin", start, plans, t_start, stats0,
+                   {"order": order, "constraints": bool(constraints), "rounds": done, "max_rounds": rounds,
+                    "robots_changed_per_round": changes, "view_reward_sum_per_round": objectives})
