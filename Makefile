@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install test
+.PHONY: help install test bench
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -20,3 +20,6 @@ $(STAMP): pyproject.toml
 
 test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
 	$(BIN)/python -m pytest
+
+bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
+	$(BIN)/greedy-perspectives bench all -o bench.json

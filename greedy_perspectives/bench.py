@@ -18,7 +18,10 @@ from . import scenario as scenario_mod
 from .camera import state_poses
 from .geometry import SceneGeometry
 
-__all__ = ["bench_render", "self_test", "machine_info"]
+__all__ = ["bench_render", "bench_plan", "self_test", "machine_info"]
+
+#: The authors' C++ planner on Split, start configuration 0, on this kind of machine (issue 4).
+AUTHORS_SPLIT_SECONDS = 300.0
 
 
 def machine_info() -> dict:
@@ -100,6 +103,46 @@ def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200
                 "renderer": fast.info["renderer"],
             }
     return out
+
+
+def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential", rounds: int = 3,
+               backend: str | None = None, progress: Callable[[str], None] | None = None) -> dict:
+    """Wall time to plan ``name`` with a cold oracle cache (fresh folder, new GL context), with a
+    warm on-disk cache (new oracle, same folder) and with a warm in-memory cache (same oracle)."""
+    import tempfile
+
+    from .oracle import RewardOracle
+    from .planners import plan
+
+    sc = scenario_mod.load(name)
+    cold, disk, memory, states = [], [], [], 0
+    for r in range(rounds):
+        if progress:
+            progress(f"plan {name}: round {r + 1}/{rounds}")
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            with RewardOracle(sc, cache_dir=tmp, backend=backend) as oracle:
+                res = plan(planner, sc, oracle, start)
+                cold.append(time.perf_counter() - t0)
+                t1 = time.perf_counter()
+                plan(planner, sc, oracle, start)
+                memory.append(time.perf_counter() - t1)
+            states = sum(rp.states_explored for rp in res.robots)
+            t2 = time.perf_counter()
+            with RewardOracle(sc, cache_dir=tmp, backend=backend) as oracle:
+                again = plan(planner, sc, oracle, start)
+                disk_misses = oracle.stats.misses
+            disk.append(time.perf_counter() - t2)
+            same = bool(np.array_equal(res.view_reward, again.view_reward))
+    cold_s = statistics.median(cold)
+    return {
+        "scenario": name, "planner": planner, "start": start, "robots": sc.n_robots,
+        "cold_seconds": round(cold_s, 3), "warm_disk_seconds": round(statistics.median(disk), 3),
+        "warm_memory_seconds": round(statistics.median(memory), 3), "states_explored": int(states),
+        "authors_cpp_seconds": AUTHORS_SPLIT_SECONDS if name == "split" else None,
+        "speedup_vs_authors_cold": round(AUTHORS_SPLIT_SECONDS / cold_s, 1) if name == "split" else None,
+        "same_plan_from_disk_cache": same, "warm_disk_misses": int(disk_misses), "rounds": rounds,
+    }
 
 
 def self_test(seconds: float = 1.0, backend: str | None = None) -> dict:

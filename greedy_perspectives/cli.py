@@ -399,6 +399,44 @@ def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, as_json: 
                        f"{r['readback_vs_compute']:.2f}x; counts equal reference: {r['counts_equal_reference']}")
 
 
+@bench.command("plan")
+@click.option("--scenario", "name", default="split", show_default=True)
+@click.option("--start", default=0, show_default=True)
+@click.option("--rounds", default=3, show_default=True)
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: str | None) -> None:
+    """Wall time to plan a scenario with a cold and a warm oracle cache."""
+    from .bench import bench_plan
+
+    res = bench_plan(name, start, rounds=rounds, progress=None if as_json else (lambda m: click.echo(m, err=True)))
+    _emit(res, as_json, output)
+    if not as_json:
+        extra = (f"; the authors' C++ planner takes about {res['authors_cpp_seconds']:.0f} s: "
+                 f"{res['speedup_vs_authors_cold']:.0f}x" if res["authors_cpp_seconds"] else "")
+        click.echo(f"plan {res['scenario']} start {res['start']} ({res['robots']} robots): cold cache "
+                   f"{res['cold_seconds']:.2f} s, warm disk cache {res['warm_disk_seconds']:.2f} s, warm memory "
+                   f"{res['warm_memory_seconds']:.2f} s{extra}")
+
+
+@bench.command("all")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default="bench.json", show_default=True)
+def bench_all_cmd(output: str) -> None:
+    """Every benchmark, one JSON file (what make bench runs)."""
+    from .bench import bench_plan, bench_render, machine_info
+
+    say = lambda m: click.echo(m, err=True)  # noqa: E731
+    res = {"machine": machine_info(), "render": bench_render(progress=say), "plan": bench_plan(progress=say)}
+    _emit(res, False, output)
+    r, p = res["render"], res["plan"]
+    for name, v in r.items():
+        click.echo(f"render {name}: planning path {v['states_per_s']:,.0f} states/s vs naive "
+                   f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
+    click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
+               f"({p['speedup_vs_authors_cold']:.0f}x faster than the authors' ~300 s)")
+    click.echo(f"wrote {output}")
+
+
 def _emit(res: dict, as_json: bool, output: str | None) -> None:
     import json
 
