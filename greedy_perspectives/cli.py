@@ -17,6 +17,7 @@ import numpy as np
 from . import __version__
 from .errors import GreedyPerspectivesError
 from . import scenario as scenario_mod
+from .planners import COMPAT_MODES
 
 
 class _Group(click.Group):
@@ -322,8 +323,9 @@ def _plan_row(rec: dict) -> str:
               help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation.")
 @click.option("--start", "starts", default="0", show_default=True,
               help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
-@click.option("--compat", type=click.Choice(["paper", "authors-code"]), default="paper", show_default=True,
-              help="authors-code reproduces the authors' code where it deviates from the paper.")
+@click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
+              help="authors-code reproduces the authors' code where it deviates from the paper; "
+                   "authors-stationary|camera|formation|averaging switch on one deviation alone.")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
@@ -366,6 +368,112 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
         click.echo(f"{'mean':>5} {v.mean():>12.1f} {rc.mean():>4.1f}   (pstdev {v.std():.1f} over {len(v)} starts)")
     if out and not as_json:
         click.echo(f"wrote {len(records)} run(s) to {out}")
+
+
+# ----------------------------------------------------------------------------------------------
+# sweep, reproduce
+# ----------------------------------------------------------------------------------------------
+
+
+def _run_sweep(tasks, out: str, workers: int | None, force: bool, executor: str, address: str | None) -> "object":
+    """Run a sweep with a progress bar (ETA) on stderr; print failures; return the report."""
+    from .experiments import sweep, write_summary
+
+    if address:
+        os.environ["RAY_ADDRESS"] = address
+    bar_state = {"bar": None}
+
+    def progress(done: int, total: int, stem: str) -> None:
+        if total == 0:
+            return
+        if bar_state["bar"] is None:
+            bar = click.progressbar(length=total, label=f"{total} runs", show_eta=True, show_pos=True,
+                                    file=sys.stderr, item_show_func=lambda s: s or "")
+            bar.__enter__()
+            bar_state["bar"] = bar
+        if done:
+            bar_state["bar"].update(1, stem)
+
+    try:
+        report = sweep(tasks, out, workers=workers, force=force, executor=executor, progress=progress)
+    finally:
+        if bar_state["bar"] is not None:
+            bar_state["bar"].__exit__(None, None, None)
+    write_summary(out)
+    click.echo(f"{len(report.done)} runs done, {len(report.skipped)} already done (skipped), "
+               f"{len(report.failed)} failed, in {report.seconds:.1f} s; summary: {os.path.join(out, 'summary.csv')}")
+    for stem, error in report.failed:
+        click.echo(f"FAILED {stem}: {error}", err=True)
+    return report
+
+
+_SWEEP_OPTIONS = [
+    click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False),
+                 help="Output folder (runs/, summary.csv, ...)."),
+    click.option("--workers", type=int, default=None, help="Worker processes (default: all cores)."),
+    click.option("--force", is_flag=True, help="Recompute runs that are already done."),
+    click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True,
+                 help="local worker processes, or Ray tasks (pip install 'greedy-perspectives[ray]')."),
+    click.option("--address", default=None, help="Ray cluster address (with --executor ray; default: a local Ray)."),
+]
+
+
+def _sweep_options(f):
+    for opt in reversed(_SWEEP_OPTIONS):
+        f = opt(f)
+    return f
+
+
+@cli.command("sweep")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option("--planner", "planners", multiple=True, default=("sequential",), show_default=True,
+              type=click.Choice(["sequential", "nocol", "round-robin", "formation"]), help="Repeat for several.")
+@click.option("--start", "starts", default="all", show_default=True, help="K, K-L, K,L,... or all.")
+@click.option("--compat", "compats", multiple=True, default=("paper",), show_default=True,
+              type=click.Choice(list(COMPAT_MODES)), help="Repeat for several.")
+@_sweep_options
+def sweep_cmd(scenarios, planners, starts, compats, out, workers, force, executor, address) -> None:
+    """Run planners x SCENARIOS x start configurations in parallel; resumable (finished runs are skipped)."""
+    from .experiments import make_tasks
+
+    n_starts = max(scenario_mod.load(s).n_starts for s in scenarios)
+    ks = parse_starts(starts, n_starts) if starts.strip().lower() != "all" else None
+    tasks = make_tasks(list(scenarios), list(planners), ks, tuple(compats), group="sweep")
+    report = _run_sweep(tasks, out, workers, force, executor, address)
+    if not report.ok:
+        sys.exit(1)
+
+
+@cli.command("reproduce")
+@click.option("--only", default=None, help="Comma-separated scenarios (default: all five).")
+@click.option("--starts", "starts", default="all", show_default=True, help="Start configurations: K, K-L, K,L,... or all.")
+@click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
+@click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@_sweep_options
+def reproduce_cmd(only, starts, no_scaling, no_figures, out, workers, force, executor, address) -> None:
+    """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
+    import time as _time
+
+    from .experiments import PAPER_SCENARIOS, reproduce_tasks
+
+    names = None
+    if only:
+        names = [n.strip() for n in only.split(",") if n.strip()]
+        bad = [n for n in names if n not in PAPER_SCENARIOS]
+        if bad:
+            raise click.BadParameter(f"unknown scenario(s) {', '.join(bad)}; expected some of "
+                                     f"{', '.join(PAPER_SCENARIOS)}", param_hint="--only")
+    ks = None if starts.strip().lower() == "all" else parse_starts(starts, 10)
+    t0 = _time.perf_counter()
+    tasks = reproduce_tasks(names, ks, scaling=not no_scaling)
+    report = _run_sweep(tasks, out, workers, force, executor, address)
+    from .report import write_report
+
+    path = write_report(out, figures=not no_figures, sweep_seconds=_time.perf_counter() - t0,
+                        progress=lambda m: click.echo(m, err=True))
+    click.echo(f"report: {path}")
+    if not report.ok:
+        sys.exit(1)
 
 
 # ----------------------------------------------------------------------------------------------

@@ -100,6 +100,8 @@ class _StateTable:
         self.values = np.zeros(shape + (n_faces,), dtype=np.float32)  # (T, nx, ny, K, F)
         self.known = np.zeros(shape, dtype=bool)  # (T, nx, ny, K)
         self.poses: dict[bytes, np.ndarray] = {}  # (t, x, y, z, yaw) float64 bytes -> (F,) float32
+        self.seen: set[str] = set()  # chunk files already loaded (or written) by this process
+        self.key = ""
 
 
 def _pose_key(t: int, pose: np.ndarray) -> bytes:
@@ -112,17 +114,22 @@ class RewardOracle:
     ``cache_dir``: a folder, ``None`` for :func:`default_cache_dir`, or ``False`` for memory only.
     ``backend`` / ``reduction``: passed to the :class:`~greedy_perspectives.render.Renderer`,
     which is created on the first cache miss and owned by the oracle (close it with
-    :meth:`close` or use the oracle as a context manager).
+    :meth:`close` or use the oracle as a context manager). ``renderer``: use this renderer
+    instead (it must draw the same geometry); the oracle does not close it.
     """
 
     def __init__(self, scenario: Scenario, cache_dir: str | os.PathLike | None | bool = None,
-                 backend: str | None = None, reduction: str = "readback", quiet: bool = False):
+                 backend: str | None = None, reduction: str = "readback", quiet: bool = False,
+                 renderer=None):
         self.scenario = scenario
         self.geometry = SceneGeometry.from_scenario(scenario)
         self.stats = OracleStats()
         self._backend = backend
         self._reduction = reduction
-        self._renderer = None
+        self._renderer = renderer
+        self._owns_renderer = renderer is None
+        if renderer is not None and renderer.geometry.digest() != self.geometry.digest():
+            raise ValueError("the given renderer draws a different scene")
         self._quiet = quiet
         if cache_dir is False:
             self.cache_dir: Path | None = None
@@ -162,6 +169,7 @@ class RewardOracle:
             from .render.renderer import Renderer
 
             self._renderer = Renderer(self.geometry, backend=self._backend, reduction=self._reduction)
+            self._owns_renderer = True
         return self._renderer
 
     def camera_of(self, robot: int | Camera) -> Camera:
@@ -202,6 +210,8 @@ class RewardOracle:
         table = self._table(camera)
         x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
         known = table.known[t, x, y, h]
+        if not known.all() and self._refresh(camera, table):  # another process may have them
+            known = table.known[t, x, y, h]
         n_missing = int((~known).sum())
         self.stats.hits += len(states) - n_missing
         self.stats.misses += n_missing
@@ -233,6 +243,8 @@ class RewardOracle:
         keys = [_pose_key(int(t), p) for p in poses]
         out = np.empty((len(poses), self.n_faces), dtype=np.float32)
         missing = [i for i, k in enumerate(keys) if k not in table.poses]
+        if missing and self._refresh(cam, table):
+            missing = [i for i, k in enumerate(keys) if k not in table.poses]
         self.stats.hits += len(poses) - len(missing)
         self.stats.misses += len(missing)
         if missing:
@@ -262,10 +274,19 @@ class RewardOracle:
         table = self._tables.get(key)
         if table is None:
             table = _StateTable(self._shape, self.n_faces)
+            table.key = key
             self._tables[key] = table
             if self.cache_dir is not None:
                 self._load(key, table)
         return table
+
+    def _refresh(self, camera: Camera, table: "_StateTable") -> bool:
+        """Load chunks that other processes wrote since this table was loaded; True if any."""
+        if self.cache_dir is None:
+            return False
+        before = len(table.seen)
+        self._load(table.key, table)
+        return len(table.seen) > before
 
     def _key_dir(self, key: str) -> Path:
         assert self.cache_dir is not None
@@ -275,9 +296,10 @@ class RewardOracle:
         folder = self._key_dir(key)
         if not folder.is_dir():
             return
-        chunks = sorted(folder.glob("*.gpc"))
+        chunks = sorted(p for p in folder.glob("*.gpc") if p.name not in table.seen)
         loaded = []
         for path in chunks:
+            table.seen.add(path.name)
             try:
                 kind, rows, values = _read_chunk(path, key, self.n_faces)
             except FileNotFoundError:
@@ -306,10 +328,10 @@ class RewardOracle:
         t, x, y, h = np.nonzero(table.known)
         if len(t):
             states = np.stack([x, y, h, t], axis=1).astype(np.int32)
-            self._write_chunk(key, "states", states, table.values[t, x, y, h])
+            table.seen.add(self._write_chunk(key, "states", states, table.values[t, x, y, h]))
         if table.poses:
             rows = np.array([np.frombuffer(k, dtype=np.float64) for k in table.poses])
-            self._write_chunk(key, "poses", rows, np.stack(list(table.poses.values())))
+            table.seen.add(self._write_chunk(key, "poses", rows, np.stack(list(table.poses.values()))))
         for p in loaded:
             try:
                 p.unlink()
@@ -331,14 +353,16 @@ class RewardOracle:
         if self.cache_dir is None or not len(rows):
             return
         try:
-            self._write_chunk(self.camera_key(camera), kind, rows, values)
+            key = self.camera_key(camera)
+            name = self._write_chunk(key, kind, rows, values)
+            self._tables[key].seen.add(name)
         except OSError as exc:  # a full or read-only disk must not stop planning
             if not self._quiet:
                 print(f"greedy-perspectives: cannot write the oracle cache in {self.cache_dir} ({exc})",
                       file=sys.stderr)
             self.cache_dir = None
 
-    def _write_chunk(self, key: str, kind: str, rows: np.ndarray, values: np.ndarray) -> None:
+    def _write_chunk(self, key: str, kind: str, rows: np.ndarray, values: np.ndarray) -> str:
         folder = self._key_dir(key)
         folder.mkdir(parents=True, exist_ok=True)
         rows = np.ascontiguousarray(rows, dtype=np.int32 if kind == "states" else np.float64)
@@ -361,14 +385,15 @@ class RewardOracle:
             except OSError:
                 pass
             raise
+        return name
 
     # -- lifetime -------------------------------------------------------------------------------
 
     def close(self) -> None:
         """Release the renderer (the cache is already on disk)."""
-        if self._renderer is not None:
+        if self._renderer is not None and self._owns_renderer:
             self._renderer.close()
-            self._renderer = None
+        self._renderer = None
 
     def __enter__(self) -> "RewardOracle":
         return self

@@ -77,8 +77,8 @@ def trajectory_densities(oracle, robot, trajs):
     return oracle.densities(robot, states).reshape(len(trajs), T, -1).astype(np.float64)
 
 
-def stationary_value(trajs, eps, compat="paper"):
-    return np.array([eps * stationary_flags(np.diff(tr, axis=0), compat).sum() for tr in trajs])
+def stationary_value(trajs, eps):
+    return np.array([eps * stationary_flags(np.diff(tr, axis=0)).sum() for tr in trajs])
 
 
 @pytest.fixture
@@ -180,8 +180,8 @@ def test_round_robin_never_lowers_the_objective_and_stays_collision_free(tiny):
 
 def test_stationary_rule_paper_versus_authors():
     a = np.array([[0, 0, 1], [1, -1, 0], [-1, 1, 0], [1, 1, 0], [0, 1, 0]])
-    assert stationary_flags(a, "paper").tolist() == [True, False, False, False, False]
-    assert stationary_flags(a, "authors-code").tolist() == [True, True, True, False, False]
+    assert stationary_flags(a).tolist() == [True, False, False, False, False]
+    assert stationary_flags(a, authors=True).tolist() == [True, True, True, False, False]
 
 
 def test_same_inputs_give_identical_plans(tiny):

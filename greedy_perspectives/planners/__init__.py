@@ -7,8 +7,11 @@
 - :func:`~.formation.plan_formation` — the formation baseline (paper section "Formation Planning").
 
 ``plan(name, scenario, oracle, start)`` dispatches by name (``sequential``, ``nocol``,
-``round-robin``, ``formation``). ``compat="authors-code"`` reproduces the authors' code where it
-deviates from the paper (REFERENCE.md); the default ``"paper"`` implements the paper.
+``round-robin``, ``formation``). ``compat`` names a :class:`Compat` preset: ``"paper"`` (the
+default) implements the paper; ``"authors-code"`` reproduces the authors' code wherever it deviates
+from the paper (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``,
+``"authors-formation"`` and ``"authors-averaging"`` switch on one deviation alone, so the
+reproduction can measure each one's effect.
 """
 
 from __future__ import annotations
@@ -19,12 +22,42 @@ import numpy as np
 
 from ..scenario import Camera
 
-__all__ = ["RobotPlan", "PlanResult", "PLANNERS", "COMPAT_MODES", "plan"]
+__all__ = ["RobotPlan", "PlanResult", "Compat", "PLANNERS", "COMPAT_MODES", "compat_flags", "plan"]
 
 #: Planner names accepted by :func:`plan` and the CLI.
 PLANNERS = ("sequential", "nocol", "round-robin", "formation")
-#: ``paper``: the paper's method. ``authors-code``: the authors' code, quirks included.
-COMPAT_MODES = ("paper", "authors-code")
+
+
+@dataclass(frozen=True)
+class Compat:
+    """Which deviations of the authors' code from the paper to reproduce (REFERENCE.md)."""
+
+    stationary: bool = False  # stationary reward for dx + dy == 0 (also the anti-diagonal moves)
+    shared_camera_cache: bool = False  # views cached by state only: the first robot's camera is reused
+    formation: bool = False  # plain sum of the first group's densities, only the first group optimised
+    averaging: bool = False  # per-robot mean over H + 1 per-step rows, the last one empty
+
+
+#: Named presets of :class:`Compat`.
+COMPAT_PRESETS = {
+    "paper": Compat(),
+    "authors-code": Compat(stationary=True, shared_camera_cache=True, formation=True, averaging=True),
+    "authors-stationary": Compat(stationary=True),
+    "authors-camera": Compat(shared_camera_cache=True),
+    "authors-formation": Compat(formation=True),
+    "authors-averaging": Compat(averaging=True),
+}
+#: ``paper``: the paper's method. ``authors-code``: the authors' code, quirks included; the others
+#: switch on one quirk alone.
+COMPAT_MODES = tuple(COMPAT_PRESETS)
+
+
+def compat_flags(name: str) -> Compat:
+    """The :class:`Compat` flags of preset ``name``."""
+    try:
+        return COMPAT_PRESETS[name]
+    except KeyError:
+        raise ValueError(f"compat must be one of {', '.join(COMPAT_MODES)}, got {name!r}") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -74,8 +107,7 @@ def plan(name: str, scenario, oracle, start: int = 0, compat: str = "paper", **k
     from .formation import plan_formation
     from .sequential import plan_round_robin, plan_sequential
 
-    if compat not in COMPAT_MODES:
-        raise ValueError(f"compat must be one of {COMPAT_MODES}, got {compat!r}")
+    compat_flags(compat)  # validates the name
     if name == "sequential":
         return plan_sequential(scenario, oracle, start, constraints=True, compat=compat, **kwargs)
     if name == "nocol":

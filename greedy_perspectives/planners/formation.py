@@ -7,7 +7,7 @@ otherwise. At each step every formation rotates about its actor by one of ``O`` 
 ``2 pi o / O``, chosen jointly to maximise the view reward of all actors (paper eq. view_reward with
 every formation robot). The baseline ignores the motion model, the start poses and all collisions.
 
-``compat="authors-code"`` reproduces the authors' code instead: the orientation maximises the
+``compat="authors-code"`` (or ``"authors-formation"``) reproduces the authors' code instead: the orientation maximises the
 plain sum of the densities (no square root) of the first actor's faces seen by the first actor's
 group, and only that group is optimised (a loop-bound bug); the other groups keep orientation 0.
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from ..oracle import view_reward
 from ..scenario import Scenario
-from . import PlanResult, RobotPlan
+from . import PlanResult, RobotPlan, compat_flags
 
 __all__ = ["plan_formation", "formation_poses", "separation_angle"]
 
@@ -93,6 +93,7 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
     if f is None:
         raise ValueError(f"scenario {scenario.name!r} has no formation section")
     A, O, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
+    authors = compat_flags(compat).formation
     camera = f.camera
     face_actor = oracle.face_actor
     chosen = np.zeros((T, A), dtype=np.int64)
@@ -102,7 +103,7 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
         cand = formation_poses(scenario, t)  # (A, O, m, 4)
         d = oracle.densities_at(camera, cand.reshape(-1, 4), t).reshape(A, O, m, -1)  # (A, O, m, F)
         group = d.astype(np.float64).sum(axis=2)  # (A, O, F)
-        if compat == "authors-code":
+        if authors:
             own = group[0][:, face_actor == 0].sum(axis=1)  # (O,) plain sum, first group only
             choice = (int(np.argmax(own)),) + (0,) * (A - 1)
         else:

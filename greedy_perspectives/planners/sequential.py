@@ -25,19 +25,19 @@ from .. import mdp
 from ..camera import state_poses
 from ..oracle import marginal_gain, view_reward
 from ..scenario import Scenario
-from . import PlanResult, RobotPlan
+from . import PlanResult, RobotPlan, compat_flags
 
 __all__ = ["plan_sequential", "plan_round_robin", "stationary_flags"]
 
 
-def stationary_flags(actions: np.ndarray, compat: str = "paper") -> np.ndarray:
+def stationary_flags(actions: np.ndarray, authors: bool = False) -> np.ndarray:
     """``(n,) bool``: which actions ``(dx, dy, dh)`` earn the stationary reward.
 
-    Paper: the action does not translate (``dx == dy == 0``). ``authors-code``: the authors'
+    Paper: the action does not translate (``dx == dy == 0``). ``authors``: the authors'
     ``dx + dy == 0``, which also rewards the anti-diagonal moves (REFERENCE.md, "Reward").
     """
     a = np.asarray(actions)
-    if compat == "authors-code":
+    if authors:
         return a[:, 0] + a[:, 1] == 0
     return (a[:, 0] == 0) & (a[:, 1] == 0)
 
@@ -50,9 +50,9 @@ class _DensitySource:
     0's camera, tilt 1.2, for every state robot 0 explored). This emulates that exactly.
     """
 
-    def __init__(self, scenario: Scenario, oracle, compat: str):
+    def __init__(self, scenario: Scenario, oracle, shared: bool):
         self.oracle = oracle
-        self.shared = compat == "authors-code"
+        self.shared = shared
         nx, ny = scenario.world.shape
         self.owner = np.full((scenario.horizon, nx, ny, scenario.motion.headings), -1, dtype=np.int16)
 
@@ -79,10 +79,12 @@ class _Planner:
         self.oracle = oracle
         self.constraints = constraints
         self.compat = compat
-        self.rule = "authors" if compat == "authors-code" else "paper"
+        flags = compat_flags(compat)
+        self.authors_stationary = flags.stationary
+        self.rule = "authors" if flags.stationary else "paper"
         self.eps = float(scenario.planner.stationary_reward)
         self.starts = scenario.start_states(start)  # (N, 3)
-        self.source = _DensitySource(scenario, oracle, compat)
+        self.source = _DensitySource(scenario, oracle, flags.shared_camera_cache)
         self.T = scenario.horizon
         self.nx, self.ny = scenario.world.shape
         self.K = scenario.motion.headings
@@ -127,13 +129,13 @@ class _Planner:
     def value_of(self, traj: np.ndarray, dens: np.ndarray, coverage: np.ndarray) -> float:
         """Robot objective of a fixed trajectory: marginal view rewards plus stationary rewards."""
         actions = np.diff(traj, axis=0)
-        return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary_flags(actions, self.compat).sum())
+        return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary_flags(actions, self.authors_stationary).sum())
 
     def robot_plan(self, i: int, traj: np.ndarray, dens: np.ndarray, n_states: int) -> RobotPlan:
         actions = np.diff(traj, axis=0)  # (T-1, 3); the heading column does not matter here
         robot = self.sc.robots[i]
         return RobotPlan(name=robot.name, camera=robot.camera, poses=state_poses(self.sc.world, self.K, traj),
-                         densities=dens, states=traj, stationary=stationary_flags(actions, self.compat),
+                         densities=dens, states=traj, stationary=stationary_flags(actions, self.authors_stationary),
                          states_explored=int(n_states))
 
 
