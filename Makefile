@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install test bench
+.PHONY: help install test bench demo reproduce
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -23,3 +23,9 @@ test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cor
 
 bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json
+
+demo: $(STAMP) ## Split, start configuration 0, the three planners, a mini report and figures (results/demo)
+	$(BIN)/greedy-perspectives reproduce --only split --starts 0 --no-scaling --out results/demo
+
+reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)
+	$(BIN)/greedy-perspectives reproduce --out results

@@ -18,7 +18,7 @@ from . import scenario as scenario_mod
 from .camera import state_poses
 from .geometry import SceneGeometry
 
-__all__ = ["bench_render", "bench_plan", "self_test", "machine_info"]
+__all__ = ["bench_render", "bench_plan", "bench_service", "self_test", "machine_info"]
 
 #: The authors' C++ planner on Split, start configuration 0, on this kind of machine (issue 4).
 AUTHORS_SPLIT_SECONDS = 300.0
@@ -172,4 +172,136 @@ def self_test(seconds: float = 1.0, backend: str | None = None) -> dict:
         return {"backend": r.backend, "renderer": r.info["renderer"], "version": r.info["version"],
                 "states": done, "seconds": round(elapsed, 3), "states_per_s": round(done / elapsed, 1),
                 "matches_reference": equal, "checked_views": int(len(idx))}
+
+
+def _start_server(name: str, cache_dir: str, backend: str | None):
+    """A ``greedy-perspectives serve`` subprocess on a free port; returns ``(process, url)``."""
+    import os
+    import re
+    import subprocess
+    import sys
+
+    env = dict(os.environ)
+    if backend:
+        env["GREEDY_PERSPECTIVES_GL"] = backend
+    proc = subprocess.Popen([sys.executable, "-m", "greedy_perspectives", "--cache-dir", cache_dir, "serve", name,
+                             "--port", "0"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    line = proc.stdout.readline() if proc.stdout else ""
+    m = re.search(r"http://[^ ]+:(\d+) ", line)
+    if not m:
+        proc.kill()
+        err = proc.stderr.read() if proc.stderr else ""
+        raise RuntimeError(f"the service did not start: {line.strip()} {err.strip()[-500:]}")
+    return proc, f"http://127.0.0.1:{m.group(1)}"
+
+
+def bench_service(name: str = "split", batch: int = 256, batches: int = 8, rounds: int = 5,
+                  clients: int = 4, backend: str | None = None,
+                  progress: Callable[[str], None] | None = None) -> dict:
+    """Views/s of the HTTP service (``serve`` in a subprocess, the stdlib client) next to the
+    in-process oracle, on the same ``batches`` batches of ``batch`` views, for discrete states and
+    for continuous poses (random steps; in-process they are grouped per step, as a planner would).
+
+    Cold: the first pass over fresh caches, HTTP and in-process batch by batch. Warm: ``rounds``
+    interleaved rounds once both caches hold every answer, so the difference is the service's
+    overhead (HTTP, JSON, validation, the worker hand-off); the JSON and base64 answer formats
+    both, and ``clients`` threads at once. ``ratio`` = in-process views/s / HTTP views/s.
+    """
+    import os
+    import signal
+    import tempfile
+    import threading
+
+    from .client import OracleClient, PoseViews
+    from .oracle import RewardOracle
+
+    sc = scenario_mod.load(name)
+    robot = min(1, sc.n_robots - 1)
+    rng = np.random.default_rng(5)
+    nx, ny = sc.world.shape
+    g = sc.world.grid_size
+    states = [np.concatenate([st, ts[:, None]], axis=1) for st, ts in
+              (_sample_states(sc, batch, seed=100 + b) for b in range(batches))]
+    poses = [np.stack([rng.uniform(0, nx * g, batch), rng.uniform(0, ny * g, batch),
+                       np.full(batch, sc.world.flight_altitude), rng.uniform(-np.pi, np.pi, batch),
+                       rng.integers(0, sc.horizon, batch)], axis=1) for _ in range(batches)]
+    with tempfile.TemporaryDirectory() as tmp:
+        proc, url = _start_server(name, os.path.join(tmp, "server"), backend)
+        try:
+            b64, js = OracleClient(url, name), OracleClient(url, name, format="json")
+            with RewardOracle(sc, cache_dir=os.path.join(tmp, "local"), backend=backend, quiet=True) as oracle:
+                oracle.renderer  # noqa: B018 - the GL context exists before timing, as the server's does
+
+                def local(kind: str, b: int) -> np.ndarray:
+                    if kind == "states":
+                        return oracle.densities(robot, states[b])
+                    p = poses[b]
+                    out = np.empty((len(p), oracle.n_faces), dtype=np.float32)
+                    t = p[:, 4].astype(np.int64)
+                    for tt in np.unique(t):
+                        sel = t == tt
+                        out[sel] = oracle.densities_at(robot, p[sel, :4], int(tt))
+                    return out
+
+                def remote(client: OracleClient, kind: str, b: int) -> np.ndarray:
+                    if kind == "states":
+                        return client.densities(robot, states[b])
+                    return client.query([PoseViews(poses[b], robot)])[0][0]
+
+                res: dict = {"scenario": name, "robot": robot, "batch": batch, "batches": batches, "rounds": rounds,
+                             "clients": clients, "url_host": "127.0.0.1"}
+                for kind in ("states", "poses"):
+                    if progress:
+                        progress(f"service {name} {kind}: cold pass")
+                    cold_http, cold_local, equal = 0.0, 0.0, True
+                    for b in range(batches):
+                        t0 = time.perf_counter()
+                        a = remote(b64, kind, b)
+                        cold_http += time.perf_counter() - t0
+                        t0 = time.perf_counter()
+                        ref = local(kind, b)
+                        cold_local += time.perf_counter() - t0
+                        equal &= bool(np.array_equal(a.view(np.uint32), ref.view(np.uint32)))
+                    equal &= bool(np.array_equal(remote(js, kind, 0).view(np.uint32), local(kind, 0).view(np.uint32)))
+                    n = batch * batches
+                    warm: dict[str, list[float]] = {"local": [], "http_base64": [], "http_json": [], "http_clients": []}
+                    for r in range(rounds):
+                        if progress:
+                            progress(f"service {name} {kind}: warm round {r + 1}/{rounds}")
+                        warm["local"].append(n / _time(lambda: [local(kind, b) for b in range(batches)]))
+                        warm["http_base64"].append(n / _time(lambda: [remote(b64, kind, b) for b in range(batches)]))
+                        warm["http_json"].append(n / _time(lambda: [remote(js, kind, b) for b in range(batches)]))
+
+                        def many() -> None:
+                            ths = [threading.Thread(target=lambda: [remote(b64, kind, b) for b in range(batches)])
+                                   for _ in range(clients)]
+                            for th in ths:
+                                th.start()
+                            for th in ths:
+                                th.join()
+
+                        warm["http_clients"].append(n * clients / _time(many))
+                    med = {k: statistics.median(v) for k, v in warm.items()}
+                    res[kind] = {
+                        "inprocess_views_per_s": round(med["local"], 1),
+                        "http_views_per_s": round(med["http_base64"], 1),
+                        "http_json_views_per_s": round(med["http_json"], 1),
+                        "http_clients_views_per_s": round(med["http_clients"], 1),
+                        "ratio": round(statistics.median([a / b for a, b in zip(warm["local"], warm["http_base64"])]), 2),
+                        "ratio_json": round(statistics.median([a / b for a, b in zip(warm["local"], warm["http_json"])]), 2),
+                        "ratio_per_round": [round(a / b, 2) for a, b in zip(warm["local"], warm["http_base64"])],
+                        "cold_inprocess_views_per_s": round(n / cold_local, 1),
+                        "cold_http_views_per_s": round(n / cold_http, 1),
+                        "cold_ratio": round(cold_http / cold_local, 2),
+                        "bit_equal": equal,
+                    }
+        finally:
+            proc.send_signal(signal.SIGTERM)
+            try:
+                res_code = proc.wait(60)
+            except Exception:
+                proc.kill()
+                res_code = None
+        res["server_exit_code"] = res_code
+    return res
 

@@ -205,13 +205,15 @@ def doctor(seconds: float) -> None:
         sys.exit(1)
 
 
-def _parse_numbers(text: str, n: int, what: str) -> list[float]:
+def _parse_numbers(text: str, n: int, what: str, option: str) -> list[float]:
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise click.BadParameter(f"expected {n} comma-separated numbers {what}, got {text!r}") from None
+        raise click.BadParameter(f"expected {n} comma-separated numbers {what}, got {text!r}",
+                                 param_hint=option) from None
     if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise click.BadParameter(f"expected {n} finite comma-separated numbers {what}, got {text!r}")
+        raise click.BadParameter(f"expected {n} finite comma-separated numbers {what}, got {text!r}",
+                                 param_hint=option)
     return values
 
 
@@ -240,11 +242,11 @@ def render(scenario_path: str, robot: int, t: int, state: str | None, pose: str 
     if state and pose:
         raise click.UsageError("give --state or --pose, not both")
     if pose:
-        p = np.array([_parse_numbers(pose, 4, "x,y,z,yaw")])
+        p = np.array([_parse_numbers(pose, 4, "x,y,z,yaw", "--pose")])
         where = f"pose ({', '.join(f'{v:g}' for v in p[0])})"
     else:
         if state:
-            s = _parse_numbers(state, 3, "x,y,heading")
+            s = _parse_numbers(state, 3, "x,y,heading", "--state")
             if not all(v.is_integer() for v in s):
                 raise click.BadParameter("cell indices and heading must be integers", param_hint="--state")
             st = np.array([[int(v) for v in s]])
@@ -474,6 +476,38 @@ def reproduce_cmd(only, starts, no_scaling, no_figures, out, workers, force, exe
     click.echo(f"report: {path}")
     if not report.ok:
         sys.exit(1)
+
+
+# ----------------------------------------------------------------------------------------------
+# serve
+# ----------------------------------------------------------------------------------------------
+
+
+def _service_module():
+    """``greedy_perspectives.service``, or a one-line error naming the extra to install."""
+    try:
+        from . import service
+    except ImportError as exc:
+        raise GreedyPerspectivesError(f"the service needs the 'service' extra ({exc.name} is missing): "
+                                      f"pip install 'greedy-perspectives[service]'") from None
+    return service
+
+
+@cli.command("serve")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to bind (0.0.0.0 exposes the service to the network).")
+@click.option("--port", default=8765, show_default=True, type=click.IntRange(0, 65535),
+              help="TCP port (0: any free port, printed on start).")
+@click.option("--log-level", default="warning", show_default=True,
+              type=click.Choice(["critical", "error", "warning", "info", "debug"]), help="uvicorn's log level.")
+def serve_cmd(scenarios: tuple[str, ...], host: str, port: int, log_level: str) -> None:
+    """Serve the reward oracle of SCENARIOS (names or paths) over HTTP/JSON (docs/service.md).
+
+    Stops gracefully on SIGTERM or Ctrl-C: in-flight requests finish, then it exits 0.
+    """
+    _service_module().serve(list(scenarios), host=host, port=port, log_level=log_level,
+                            announce=lambda m: click.echo(m))
 
 
 # ----------------------------------------------------------------------------------------------

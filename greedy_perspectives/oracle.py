@@ -46,7 +46,7 @@ CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
 _MAGIC = b"GPCACHE1\n"
 _COMPACT_AT = 64  # chunks per key before they are merged into one on load
 # Bump when the renderer's output changes without a shader change.
-RENDERER_VERSION = "1"
+RENDERER_VERSION = "2"
 
 
 def default_cache_dir() -> Path:

@@ -9,15 +9,16 @@
 //  - every corner farther than `max_w` (beyond the farthest actor corner, with a margin): the box
 //    loses every depth test against an actor fragment;
 //  - a face whose outward normal points away from the eye is hidden behind its own box. When the
-//    eye is inside a box all its faces are drawn (the camera then sees nothing, as the reference).
+//    eye is closer to the box than the near plane's reach (which could clip the faces turned
+//    towards it) all six faces are drawn, as in the reference path.
 layout(points) in;
 layout(triangle_strip, max_vertices = 24) out;
 
 in vec3 v_cell[];
 
-// Per-view data, one row of 6 RGBA32F texels per view (see render/renderer.py, _ViewTable):
+// Per-view data, one row of 7 RGBA32F texels per view (see render/renderer.py, _ViewTable):
 // texels 0-3 the clip-from-world matrix columns, 4 the scissor rectangle in NDC (x0, y0, x1, y1),
-// 5 the eye position and max_w, 6 the view's ID base (x).
+// 5 the eye position and max_w, 6 the view's ID base (x) and the near plane's reach (y).
 uniform sampler2D views;
 uniform int view;
 uniform float grid;
@@ -54,7 +55,9 @@ void main() {
     vec4 eye_w = texelFetch(views, ivec2(5, view), 0);
     vec3 eye = eye_w.xyz;
     float max_w = eye_w.w;
-    id_base = uint(texelFetch(views, ivec2(6, view), 0).x);
+    vec4 extra = texelFetch(views, ivec2(6, view), 0);
+    id_base = uint(extra.x);
+    float near_reach = extra.y;
     float x0 = v_cell[0].x * grid, x1 = x0 + grid;
     float y0 = v_cell[0].y * grid, y1 = y0 + grid;
     float h = v_cell[0].z;
@@ -74,7 +77,8 @@ void main() {
             far = far && (q.w > max_w);
         }
         if (left || right || below || above || far) return;
-        all_faces = eye.x > x0 && eye.x < x1 && eye.y > y0 && eye.y < y1 && eye.z > 0.0 && eye.z < h;
+        vec3 gap = max(max(vec3(x0, y0, 0.0) - eye, eye - vec3(x1, y1, h)), vec3(0.0));
+        all_faces = length(gap) < near_reach;
     }
     if (all_faces || eye.z > h)   quad(4, 5, 7, 6, vec3(0.0, 0.0, 1.0));   // top
     if (all_faces || eye.z < 0.0) quad(0, 2, 3, 1, vec3(0.0, 0.0, -1.0));  // bottom

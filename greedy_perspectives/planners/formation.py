@@ -7,9 +7,12 @@ otherwise. At each step every formation rotates about its actor by one of ``O`` 
 ``2 pi o / O``, chosen jointly to maximise the view reward of all actors (paper eq. view_reward with
 every formation robot). The baseline ignores the motion model, the start poses and all collisions.
 
-``compat="authors-code"`` (or ``"authors-formation"``) reproduces the authors' code instead: the orientation maximises the
-plain sum of the densities (no square root) of the first actor's faces seen by the first actor's
-group, and only that group is optimised (a loop-bound bug); the other groups keep orientation 0.
+``compat="authors-code"`` (or ``"authors-formation"``) reproduces the authors' code instead: the
+orientation maximises the plain sum (no square root) of the densities of every face seen by the
+first actor's group, and only that group is optimised (a loop-bound bug); the other groups keep
+orientation 0. (Of the readings of REFERENCE.md tried, summing every face's density, rather than
+only the first actor's faces, came closest to the published Formation column: within 0.6 % on
+four scenarios and 1.1 % on Forest.)
 
 Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``.
 """
@@ -95,7 +98,6 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
     A, O, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
     authors = compat_flags(compat).formation
     camera = f.camera
-    face_actor = oracle.face_actor
     chosen = np.zeros((T, A), dtype=np.int64)
     poses = np.empty((T, A * m, 4))
     dens = np.empty((T, A * m, oracle.n_faces), dtype=np.float32)
@@ -104,8 +106,8 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
         d = oracle.densities_at(camera, cand.reshape(-1, 4), t).reshape(A, O, m, -1)  # (A, O, m, F)
         group = d.astype(np.float64).sum(axis=2)  # (A, O, F)
         if authors:
-            own = group[0][:, face_actor == 0].sum(axis=1)  # (O,) plain sum, first group only
-            choice = (int(np.argmax(own)),) + (0,) * (A - 1)
+            plain = group[0].sum(axis=1)  # (O,) plain sum of the first group's densities
+            choice = (int(np.argmax(plain)),) + (0,) * (A - 1)
         else:
             choice, _ = _best_joint(group)
         chosen[t] = choice

@@ -145,13 +145,15 @@ def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8
 
 
 def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, margin: float = 0.01,
-                  chunk: int = 256) -> np.ndarray:
+                  min_distance: float = 0.0, chunk: int = 256) -> np.ndarray:
     """``(n_eyes, n_actors) bool``: the actor is hidden from the eye by one solid box.
 
     True when the segment from the eye to every corner of the actor's bounding box passes through
     one box shrunk by ``margin``. The set of points whose segment to the eye meets a convex box is
     convex, so the whole actor is then behind that box: no pixel of it can be seen, with a margin
-    far above depth-buffer and sub-pixel precision. Conservative: False proves nothing.
+    far above depth-buffer and sub-pixel precision. Boxes closer to the eye than ``min_distance``
+    (the near plane's reach, which could clip their faces) are not used. Conservative: False
+    proves nothing.
     """
     n, a = len(eyes), corners.shape[0]
     out = np.zeros((n, a), dtype=bool)
@@ -161,6 +163,7 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
     hi = boxes[:, 1] - margin
     keep = (hi > lo).all(axis=1)
     lo, hi = lo[keep], hi[keep]
+    full_lo, full_hi = boxes[keep, 0], boxes[keep, 1]
     if not len(lo):
         return out
     for s in range(0, n, chunk):
@@ -177,7 +180,10 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         tmin = np.where(bad, np.inf, tmin).max(axis=-1)
         tmax = np.where(bad, -np.inf, tmax).min(axis=-1)
         hit = (tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)  # (m, A, 8, B)
-        out[s:s + chunk] = hit.all(axis=2).any(axis=-1)
+        ee = eyes[s:s + chunk, None, :]  # (m, 1, 3)
+        gap = np.maximum(np.maximum(full_lo - ee, ee - full_hi), 0.0)  # (m, B, 3)
+        far_enough = np.linalg.norm(gap, axis=-1) >= min_distance  # (m, B)
+        out[s:s + chunk] = (hit.all(axis=2) & far_enough[:, None, :]).any(axis=-1)
     return out
 
 

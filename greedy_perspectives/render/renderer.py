@@ -64,6 +64,13 @@ def shader_digest() -> str:
     return h.hexdigest()
 
 
+def near_reach(camera: Camera) -> float:
+    """Distance from the eye to the corners of the near-plane rectangle (with a small margin):
+    a point of the view frustum closer than this to the eye may be clipped by the near plane."""
+    tx, ty = camera.width / (2.0 * camera.focal), camera.height / (2.0 * camera.focal)
+    return camera.near * math.sqrt(1.0 + tx * tx + ty * ty) * 1.01 + 1e-4
+
+
 def _triangle_normals(tris: np.ndarray) -> np.ndarray:
     n = np.cross(tris[..., 1, :] - tris[..., 0, :], tris[..., 2, :] - tris[..., 0, :])
     return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
@@ -96,8 +103,9 @@ class _ViewTable:
 
     Texels 0-3: the clip-from-world matrix columns; 4: the scissor rectangle in NDC
     (x0, y0, x1, y1); 5: the eye position and ``max_w``; 6: the view's ID base (its row times
-    ``n_faces + 1``, exact in float32 below 2**24). One upload per batch; each draw then sets a
-    single integer uniform, and the ID image of every view holds ``base + face + 1``.
+    ``n_faces + 1``, exact in float32 below 2**24) and the near plane's reach (see
+    :func:`near_reach`). One upload per batch; each draw then sets a single integer uniform, and
+    the ID image of every view holds ``base + face + 1``.
     """
 
     ROWS = 4096
@@ -107,7 +115,7 @@ class _ViewTable:
         self.texture.filter = (moderngl.NEAREST, moderngl.NEAREST)
 
     def upload(self, mvp: np.ndarray, rect_ndc: np.ndarray, eyes: np.ndarray, max_w: np.ndarray,
-               id_stride: int = 0) -> None:
+               id_stride: int = 0, near_reach: float = 0.0) -> None:
         n = len(mvp)
         data = np.zeros((n, 7, 4), dtype=np.float32)
         data[:, 0:4, :] = np.transpose(mvp, (0, 2, 1))  # columns
@@ -115,10 +123,26 @@ class _ViewTable:
         data[:, 5, :3] = eyes
         data[:, 5, 3] = max_w
         data[:, 6, 0] = np.arange(n) * id_stride
+        data[:, 6, 1] = near_reach
         self.texture.write(data.tobytes(), viewport=(0, 0, 7, n))
 
     def release(self) -> None:
         self.texture.release()
+
+
+def _current(method):
+    """Run ``method`` with the renderer's own GL context current (several renderers may live in
+    one process; GL calls otherwise go to whichever context was made current last)."""
+    import functools
+
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        if self._gl is None:
+            raise RuntimeError("the renderer is closed")
+        with self.ctx:
+            return method(self, *args, **kwargs)
+
+    return wrapper
 
 
 class Renderer:
@@ -234,6 +258,7 @@ class Renderer:
         """Release every GL object and the context (idempotent)."""
         if self._gl is None:
             return
+        self.ctx.__enter__()  # release this context's objects, not whichever context is current
         for t in self._targets.values():
             t.release()
         self._targets.clear()
@@ -275,10 +300,13 @@ class Renderer:
             raise ValueError(f"poses must be (n, 4) x, y, z, yaw; got shape {poses.shape}")
         if not np.isfinite(poses).all():
             raise ValueError("poses must be finite")
+        if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, np.integer)):
+            raise ValueError(f"time step must be an integer, got {t!r}")
         if not 0 <= t < self.geometry.horizon:
             raise ValueError(f"time step {t} out of range 0..{self.geometry.horizon - 1}")
         return poses
 
+    @_current
     def counts(self, camera: Camera, poses: np.ndarray, t: int, reference: bool = False) -> np.ndarray:
         """``(n, n_faces) int64`` pixels of each face at render resolution, for poses ``(n, 4)`` at step ``t``.
 
@@ -286,19 +314,39 @@ class Renderer:
         """
         poses = self._check(poses, t)
         out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
-        mvp = mvp_matrices(camera, poses)
+        # a camera inside an obstacle sees nothing (the near plane would otherwise open a window
+        # in the faces around it); both paths answer zeros without drawing
+        live = np.flatnonzero(~self.inside_obstacle(poses))
+        if not len(live):
+            return out
+        mvp = mvp_matrices(camera, poses[live])
         step = _ViewTable.ROWS
-        for s in range(0, len(poses), step):
+        for s in range(0, len(live), step):
             part = slice(s, s + step)
+            rows = live[part]
             if reference:
-                out[part] = self._counts_reference(camera, mvp[part], poses[part], t)
+                out[rows] = self._counts_reference(camera, mvp[part], poses[rows], t)
             else:
-                out[part] = self._counts_fast(camera, mvp[part], poses[part], t)
+                out[rows] = self._counts_fast(camera, mvp[part], poses[rows], t)
         return out
 
+    def inside_obstacle(self, poses: np.ndarray) -> np.ndarray:
+        """``(n,) bool``: the camera position lies inside a map box (0 < z < the cell's height)."""
+        hm = self.geometry.height_map
+        ij = np.floor(poses[:, :2] / self.geometry.grid_size).astype(np.int64)
+        on = (ij[:, 0] >= 0) & (ij[:, 0] < hm.shape[0]) & (ij[:, 1] >= 0) & (ij[:, 1] < hm.shape[1])
+        h = np.zeros(len(poses))
+        h[on] = hm[ij[on, 0], ij[on, 1]]
+        return on & (poses[:, 2] > 0) & (poses[:, 2] < h)
+
     def _draw_actors(self, view: int, t: int) -> None:
+        # Actor meshes are closed and wound counter-clockwise from outside: culling their back
+        # faces keeps a face turned away (the bottom, say) from winning a depth tie on a
+        # silhouette edge. The map is never culled (a camera by a wall must not see through it).
+        self.ctx.enable(moderngl.CULL_FACE)
         self.actor_prog["view"].value = view
         self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices, first=t * self.n_actor_vertices)
+        self.ctx.disable(moderngl.CULL_FACE)
 
     def _counts_reference(self, camera: Camera, mvp: np.ndarray, poses: np.ndarray, t: int) -> np.ndarray:
         n = len(poses)
@@ -330,7 +378,8 @@ class Renderer:
             # the test depends on the eye position only: run it once per distinct position
             cand = np.flatnonzero(cull.visible)
             uniq, inv = np.unique(eyes_all[cand], axis=0, return_inverse=True)
-            hidden = hidden_actors(uniq, self.geometry.actor_corners[t], self.occluders)[inv.reshape(-1)]
+            hidden = hidden_actors(uniq, self.geometry.actor_corners[t], self.occluders,
+                                   min_distance=near_reach(camera))[inv.reshape(-1)]
             shown = shown.copy()
             shown[cand] &= ~hidden
         idx = np.flatnonzero(shown.any(axis=1))
@@ -345,7 +394,8 @@ class Renderer:
         ndc[:, 2] = 2.0 * (rects[:, 0] + rects[:, 2]) / w - 1.0
         ndc[:, 3] = 2.0 * (rects[:, 1] + rects[:, 3]) / h - 1.0
         eyes = eyes_all[idx]
-        self.table.upload(mvp[idx], ndc, eyes, cull.max_w[idx], id_stride=self.n_faces + 1)
+        self.table.upload(mvp[idx], ndc, eyes, cull.max_w[idx], id_stride=self.n_faces + 1,
+                          near_reach=near_reach(camera))
         self.table.texture.use(0)
         self.map_prog["cull"].value = 1
 
@@ -443,6 +493,7 @@ class Renderer:
         self.ctx.scissor = None
         return poses
 
+    @_current
     def ids(self, camera: Camera, pose, t: int) -> np.ndarray:
         """``(height, width) int64`` face ID image (face index + 1, 0 = none), top row first; the
         reference path's full frame."""
@@ -459,6 +510,7 @@ class Renderer:
         w, h = camera.render_size
         return target.host.reshape(h, w)[::-1].astype(np.int64)
 
+    @_current
     def image(self, camera: Camera, pose, t: int, size: tuple[int, int] | None = None) -> np.ndarray:
         """``(height, width, 3) uint8`` colour first-person view: actors coloured per actor with
         face shading, the map shaded by height, sky blue; top row first."""
@@ -480,7 +532,9 @@ class Renderer:
             self.map_color["view"].value = 0
             self.map_color_vao.render(moderngl.POINTS, vertices=self.n_cells)
         self.actor_color["view"].value = 0
+        self.ctx.enable(moderngl.CULL_FACE)
         self.actor_color_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices,
                                     first=t * self.n_actor_vertices)
+        self.ctx.disable(moderngl.CULL_FACE)
         data = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(size[1], size[0], 3)
         return data[::-1].copy()
