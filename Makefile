@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install test bench demo reproduce
+.PHONY: help install test bench demo reproduce wheel docker
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -29,3 +29,15 @@ demo: $(STAMP) ## Split, start configuration 0, the three planners, a mini repor
 
 reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)
 	$(BIN)/greedy-perspectives reproduce --out results
+
+IMAGE  ?= greedy-perspectives
+EXTRAS ?= service
+
+wheel: $(STAMP) ## Build the wheel and sdist into dist/ (python -m build; shaders and scenarios inside)
+	rm -f dist/greedy_perspectives-*
+	$(BIN)/python -m build --outdir dist .
+
+docker: wheel ## Build the headless Docker image (IMAGE=greedy-perspectives; EXTRAS=service,ray adds Ray; docs/docker.md)
+	rm -rf dist/docker && mkdir -p dist/docker
+	cp docker/Dockerfile docker/install.sh dist/greedy_perspectives-*.whl dist/docker/
+	docker build -t $(IMAGE) --build-arg EXTRAS="$(EXTRAS)" dist/docker

@@ -561,14 +561,46 @@ def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: st
                    f"{res['warm_memory_seconds']:.2f} s{extra}")
 
 
+@bench.command("service")
+@click.option("--scenario", "name", default="split", show_default=True)
+@click.option("--batch", default=256, show_default=True, help="Views per request.")
+@click.option("--batches", default=8, show_default=True, help="Requests per pass.")
+@click.option("--rounds", default=5, show_default=True, help="Interleaved warm rounds.")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+def bench_service_cmd(name: str, batch: int, batches: int, rounds: int, as_json: bool, output: str | None) -> None:
+    """Views/s over HTTP (serve in a subprocess) next to the in-process oracle, warm and cold."""
+    from .bench import bench_service
+
+    res = bench_service(name, batch=batch, batches=batches, rounds=rounds,
+                        progress=None if as_json else (lambda m: click.echo(m, err=True)))
+    _emit(res, as_json, output)
+    if not as_json:
+        for line in _service_lines(res):
+            click.echo(line)
+
+
+def _service_lines(res: dict) -> list[str]:
+    out = []
+    for kind in ("states", "poses"):
+        v = res[kind]
+        out.append(f"service {res['scenario']} {kind}, batch {res['batch']}: warm HTTP {v['http_views_per_s']:,.0f} "
+                   f"views/s (json {v['http_json_views_per_s']:,.0f}, {res['clients']} clients "
+                   f"{v['http_clients_views_per_s']:,.0f}) vs in-process {v['inprocess_views_per_s']:,.0f}: "
+                   f"{v['ratio']:.1f}x; cold {v['cold_http_views_per_s']:,.0f} vs {v['cold_inprocess_views_per_s']:,.0f}: "
+                   f"{v['cold_ratio']:.2f}x; bit-equal {v['bit_equal']}")
+    return out
+
+
 @bench.command("all")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default="bench.json", show_default=True)
 def bench_all_cmd(output: str) -> None:
     """Every benchmark, one JSON file (what make bench runs)."""
-    from .bench import bench_plan, bench_render, machine_info
+    from .bench import bench_plan, bench_render, bench_service, machine_info
 
     say = lambda m: click.echo(m, err=True)  # noqa: E731
-    res = {"machine": machine_info(), "render": bench_render(progress=say), "plan": bench_plan(progress=say)}
+    res = {"machine": machine_info(), "render": bench_render(progress=say), "plan": bench_plan(progress=say),
+           "service": bench_service(progress=say)}
     _emit(res, False, output)
     r, p = res["render"], res["plan"]
     for name, v in r.items():
@@ -576,6 +608,8 @@ def bench_all_cmd(output: str) -> None:
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
                f"({p['speedup_vs_authors_cold']:.0f}x faster than the authors' ~300 s)")
+    for line in _service_lines(res["service"]):
+        click.echo(line)
     click.echo(f"wrote {output}")
 
 

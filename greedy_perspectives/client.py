@@ -33,6 +33,34 @@ __all__ = ["OracleClient", "ServiceError", "StateViews", "PoseViews", "ViewRewar
 
 CameraLike = Union[int, Mapping[str, Any], Any]  # a robot index, a mapping, or a scenario.Camera
 
+try:  # optional (the service extra has it): encodes numpy rows ten times faster than json
+    import orjson as _orjson
+except ImportError:  # pragma: no cover - the stdlib path below
+    _orjson = None
+
+
+def _default(obj: Any) -> Any:
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, np.generic):
+        return obj.item()
+    raise TypeError(f"cannot encode {type(obj).__name__} as JSON")
+
+
+def dumps(obj: Any) -> bytes:
+    """JSON bytes of ``obj`` (numpy arrays allowed); NaN is written as NaN so that the service
+    names the field at fault instead of the client failing."""
+    if _orjson is not None:
+        try:
+            return _orjson.dumps(obj, option=_orjson.OPT_SERIALIZE_NUMPY)
+        except TypeError:
+            pass  # e.g. a non-contiguous or object array: the stdlib path handles it
+    return json.dumps(obj, default=_default).encode()
+
+
+def loads(data: bytes) -> Any:
+    return _orjson.loads(data) if _orjson is not None else json.loads(data)
+
 
 class ServiceError(Exception):
     """The service refused a request (or could not be reached: ``status`` 0)."""
@@ -63,7 +91,10 @@ class StateViews:
     camera: CameraLike | None = None
 
     def to_json(self) -> dict:
-        rows = np.asarray(self.states, dtype=np.int64).reshape(-1, 4).tolist()
+        a = np.asarray(self.states)
+        if a.size and not np.issubdtype(a.dtype, np.integer):
+            raise ValueError(f"states must be integers x, y, heading, t; got dtype {a.dtype}")
+        rows = np.ascontiguousarray(a.reshape(-1, 4), dtype=np.int64)
         who = {"robot": int(self.robot)} if self.robot is not None else {"camera": _camera_json(self.camera)}
         return {**who, "states": rows}
 
@@ -212,7 +243,7 @@ class OracleClient:
         """Send one request (JSON body) and return ``(status, content type, body)``; raises
         :class:`ServiceError` for any status >= 400. A dropped keep-alive connection is retried once
         (every call is a pure function of its input, so repeating it is safe)."""
-        payload = None if body is None else json.dumps(body).encode()
+        payload = None if body is None else dumps(body)
         headers = {"Content-Type": "application/json"} if payload is not None else {}
         for attempt in (0, 1):
             conn = self._connection()
@@ -238,7 +269,7 @@ class OracleClient:
         return resp.status, resp.getheader("Content-Type", ""), data
 
     def _json(self, method: str, path: str, body: Any = None) -> Any:
-        return json.loads(self.request(method, path, body)[2])
+        return loads(self.request(method, path, body)[2])
 
     # -- scenario -------------------------------------------------------------------------------
 

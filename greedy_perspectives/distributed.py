@@ -18,6 +18,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
+import re
 import time
 from pathlib import Path
 from typing import Iterator
@@ -33,6 +34,10 @@ RAY_HINT = "install the Ray extra: pip install 'greedy-perspectives[ray]'"
 #: the driver's environment): the CLI's --gl and --cache-dir, and the GL/Mesa settings.
 _FORWARD_PREFIXES = ("GREEDY_PERSPECTIVES_", "GLCONTEXT_")
 _FORWARD_NAMES = ("EGL_PLATFORM", "LP_NUM_THREADS", "MESA_GL_VERSION_OVERRIDE", "GALLIUM_DRIVER")
+#: Object store of a local Ray instance: runs pass only small tuples (Ray's default is 30% of the
+#: memory). Ray's minimum, 75 MB, exceeds Docker's default 64 MB /dev/shm: give the container
+#: ``--shm-size=256m``, or Ray puts it in /tmp and warns (harmless here).
+_OBJECT_STORE = 200 * 1024 * 1024
 #: How long the driver waits for a finished run's JSON to appear (a shared filesystem may lag).
 _VISIBLE_WAIT = 10.0
 
@@ -78,16 +83,37 @@ def _ray_init(ray, workers: int) -> bool:
     common = dict(include_dashboard=False, log_to_driver=False, logging_level=logging.WARNING,
                   configure_logging=True)
     address = os.environ.get("RAY_ADDRESS", "").strip()
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # a sweep sends nothing anywhere
+    if address:
+        _probe(address)
     try:
         if address:
             ray.init(address=address, **common)
         else:
             # "local": always a new instance, never one some other job started on this machine
-            ray.init(address="local", num_cpus=workers, num_gpus=0, **common)
+            ray.init(address="local", num_cpus=workers, num_gpus=0, object_store_memory=_OBJECT_STORE, **common)
     except Exception as exc:  # Ray raises ConnectionError, RuntimeError, ValueError, ...
         where = f"the Ray cluster at {address}" if address else "a local Ray instance"
         raise GreedyPerspectivesError(f"cannot start or reach {where}: {type(exc).__name__}: {exc}") from None
     return True
+
+
+def _probe(address: str, timeout: float = 10.0) -> None:
+    """Fail at once, in one line, if ``host:port`` (or ``ray://host:port``) does not accept a TCP
+    connection: Ray itself would retry a wrong address for minutes."""
+    import socket
+
+    m = re.fullmatch(r"(?:[a-z]+://)?\[?([^\[\]]+?)\]?:(\d+)", address)
+    if m is None:
+        return  # "auto" and the like: Ray resolves them
+    host, port = m.group(1), int(m.group(2))
+    try:
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise GreedyPerspectivesError(
+            f"cannot reach the Ray cluster at {address} ({exc.strerror or exc}): start it there with "
+            f"`ray start --head` and pass its address (the GCS port, 6379 by default)") from None
 
 
 def _actor_class(ray):
@@ -133,13 +159,13 @@ def _run_ray(tasks: list[Task], folder: str, workers: int, backend: str | None) 
 
     actors: list = []
     in_flight: dict = {}  # object ref -> (actor, task)
+    queue = _Queue(todo)
     try:
         actors = [Actor.remote(backend, env) for _ in range(workers)]
-        queue = list(reversed(todo))  # pop() from the end keeps sweep()'s order (grouped by scenario)
         replacements = workers  # actors that may die (a crashed GL driver, OOM) before we give up
 
         def give(actor) -> None:
-            task = queue.pop()
+            task = queue.take(actor)
             in_flight[actor.run.remote(task, folder)] = (actor, task)
 
         for actor in actors:
@@ -153,6 +179,7 @@ def _run_ray(tasks: list[Task], folder: str, workers: int, backend: str | None) 
                 stem, error, _seconds, host = ray.get(ref)
             except ray.exceptions.RayActorError as exc:
                 stem, error = stem_of(task), f"Ray worker died: {str(exc).splitlines()[0] if str(exc) else exc!r}"
+                queue.forget(actor)
                 actors.remove(actor)
                 if replacements > 0 and queue:
                     replacements -= 1
@@ -172,7 +199,7 @@ def _run_ray(tasks: list[Task], folder: str, workers: int, backend: str | None) 
                 give(actor)
             if not in_flight and queue and not actors:
                 while queue:  # every worker died and none may be replaced: fail the rest, loudly
-                    yield stem_of(queue.pop()), "Ray worker died: no worker left to run it"
+                    yield stem_of(queue.pop_any()), "Ray worker died: no worker left to run it"
     finally:
         try:
             if actors:
@@ -186,6 +213,44 @@ def _run_ray(tasks: list[Task], folder: str, workers: int, backend: str | None) 
                 pass
         if started:
             ray.shutdown()
+
+
+class _Queue:
+    """The runs still to hand out, grouped by scenario (and fresh-cache runs apart), in
+    :func:`sweep`'s order within each group. A free worker keeps to the group it has been working
+    on, so its oracle stays warm; when that group is used up it joins the group with the fewest
+    workers. Two workers starting on two scenarios thus render each scenario's views once, where
+    two workers on one scenario, both with cold caches, would render many views twice."""
+
+    def __init__(self, tasks: list[Task]):
+        self.groups: dict[tuple, list[Task]] = {}
+        for t in tasks:
+            self.groups.setdefault((t.fresh_cache, t.scenario), []).append(t)
+        for g in self.groups.values():
+            g.reverse()  # pop() from the end keeps the order
+        self.group_of: dict = {}  # worker -> the group it works on
+        self.busy: dict[tuple, int] = {k: 0 for k in self.groups}
+
+    def __len__(self) -> int:
+        return sum(len(g) for g in self.groups.values())
+
+    def take(self, worker) -> Task:
+        key = self.group_of.get(worker)
+        if key is None or not self.groups[key]:
+            order = list(self.groups)
+            key = min((k for k in order if self.groups[k]), key=lambda k: (self.busy[k], order.index(k)))
+            self.forget(worker)
+            self.group_of[worker] = key
+            self.busy[key] += 1
+        return self.groups[key].pop()
+
+    def pop_any(self) -> Task:
+        return next(g for g in self.groups.values() if g).pop()
+
+    def forget(self, worker) -> None:
+        key = self.group_of.pop(worker, None)
+        if key is not None:
+            self.busy[key] -= 1
 
 
 def _visible(path: Path, wait: float = _VISIBLE_WAIT) -> bool:

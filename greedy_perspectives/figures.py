@@ -101,7 +101,7 @@ def birdseye(scenario: Scenario, result: PlanResult | None = None, path: str | o
 # report can feed them from run files, and writes one PNG or GIF atomically.
 # ----------------------------------------------------------------------------------------------
 
-__all__ += ["scenario_maps", "normalised_boxplots", "reward_over_time", "scaling_figure",
+__all__ += ["robot_color", "scenario_maps", "normalised_boxplots", "reward_over_time", "scaling_figure",
             "trajectory_views", "plan_animation", "draw_paths", "draw_frustum", "draw_actor_shapes",
             "PLANNER_STYLE"]
 
@@ -112,6 +112,26 @@ PLANNER_STYLE = {
     "sequential": ("#d62728", "Sequential"),
     "round-robin": ("#2ca02c", "Round robin"),
 }
+
+
+def robot_color(i: int, n: int):
+    """Colour of robot ``i`` of ``n``: :data:`ROBOT_COLORS`, or tab20 for larger teams."""
+    if n <= len(ROBOT_COLORS):
+        return ROBOT_COLORS[i % len(ROBOT_COLORS)]
+    return plt.get_cmap("tab20")(i % 20)
+
+
+def _panel_grid(n: int, w: float, h: float, ncols: int = 3):
+    """A figure with ``n`` panels on a grid of ``ncols`` columns; returns ``(fig, panels, spare)``
+    where ``spare`` is the first unused axis (hidden, for a legend) or None."""
+    n = max(1, n)
+    ncols = min(ncols, n if n > 1 else 1)
+    nrows = int(np.ceil(n / ncols))
+    fig, axes = plt.subplots(nrows, ncols, figsize=(w * ncols, h * nrows), squeeze=False)
+    flat = list(axes.flat)
+    for a in flat[n:]:
+        a.axis("off")
+    return fig, flat[:n], (flat[n] if len(flat) > n else None)
 
 
 def _not_run(ax, text: str = "not run") -> None:
@@ -157,7 +177,7 @@ def draw_paths(ax, poses: list[np.ndarray], names: list[str] | None = None, upto
     """Robot paths from ``(T, 4)`` pose arrays (start triangle, heading arrow at the last step)."""
     for i, p in enumerate(poses):
         p = np.asarray(p) if upto is None else np.asarray(p)[:upto + 1]
-        c = ROBOT_COLORS[i % len(ROBOT_COLORS)]
+        c = robot_color(i, len(poses))
         ax.plot(p[:, 0], p[:, 1], "-", color=c, lw=lw, alpha=0.95, zorder=6,
                 label=None if names is None else names[i])
         ax.plot(p[0, 0], p[0, 1], "^", color=c, ms=6, mec="k", mew=0.5, zorder=7)
@@ -170,9 +190,8 @@ def draw_paths(ax, poses: list[np.ndarray], names: list[str] | None = None, upto
 def scenario_maps(scenarios: list[Scenario], path: str | os.PathLike, starts: int | None = 0) -> Path:
     """Paper Fig. "tests": every scenario's height map with its actor trajectories (start circle,
     end square, footprint at t = 0) and, if ``starts`` is given, that start configuration's robots."""
-    n = max(1, len(scenarios))
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 4.0), squeeze=False)
-    for ax, sc in zip(axes[0], scenarios):
+    fig, panels, spare = _panel_grid(len(scenarios), 4.0, 4.1)
+    for ax, sc in zip(panels, scenarios):
         draw_map(ax, sc)
         draw_actors(ax, sc)
         draw_actor_shapes(ax, sc, 0)
@@ -185,21 +204,38 @@ def scenario_maps(scenarios: list[Scenario], path: str | os.PathLike, starts: in
         ax.tick_params(labelsize=7)
         ax.xaxis.label.set_size(8)
         ax.yaxis.label.set_size(8)
-    axes[0][0].legend(loc="lower left", fontsize=6, framealpha=0.85)
+    if panels:
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
+        h = [Line2D([], [], color=ACTOR_COLORS[0], lw=2.2, label="actor trajectory (one colour per actor)"),
+             Patch(facecolor=ACTOR_COLORS[0], edgecolor="k", label="actor footprint at t = 0 (start)"),
+             Line2D([], [], marker="s", color=ACTOR_COLORS[0], mec="k", ls="", label="actor at the last step"),
+             Patch(facecolor="#777777", edgecolor="#bbbbbb", hatch="////", label="blocks the flight altitude"),
+             Patch(facecolor="#bbbbbb", label="lower obstacle (occludes only)")]
+        if starts is not None:
+            h.append(Line2D([], [], marker="^", color="k", mfc="w", ls="", label=f"robot start (config {starts})"))
+        if spare is not None:
+            spare.legend(handles=h, loc="center", fontsize=9, frameon=False)
+        else:
+            panels[0].legend(handles=h, loc="lower left", fontsize=6, framealpha=0.85)
     fig.tight_layout()
     return save(fig, path)
 
 
 def normalised_boxplots(values: dict[str, dict[str, dict[str, list[float]]]], path: str | os.PathLike,
                         scenarios: list[str], planners: tuple[str, ...] = ("nocol", "sequential"),
-                        titles: dict[str, str] | None = None) -> Path:
+                        titles: dict[str, str] | None = None,
+                        reference: dict[str, dict[str, float]] | None = None) -> Path:
     """Paper Fig. "results": per scenario, box plots of each sequential planner's per-start view
     reward divided by the formation's. ``values[panel][scenario][planner]`` = normalised values;
-    one panel per key of ``values`` (e.g. per compat mode)."""
+    one panel per key of ``values`` (e.g. per compat mode). ``reference[scenario][planner]``: the
+    published mean ratio, drawn as a black marker on every panel."""
     panels = list(values) or ["(no data)"]
     fig, axes = plt.subplots(1, len(panels), figsize=(5.4 * len(panels), 3.9), squeeze=False, sharey=True)
     width = 0.8 / len(planners)
     allv = [v for p in values.values() for s in p.values() for pl in s.values() for v in pl]
+    allv += [v for s in (reference or {}).values() for v in s.values()] if allv else []
     for ax, panel in zip(axes[0], panels):
         data = values.get(panel, {})
         ax.axhline(1.0, color=PLANNER_STYLE["formation"][0], lw=1.2, ls="--", zorder=1)
@@ -220,6 +256,12 @@ def normalised_boxplots(values: dict[str, dict[str, dict[str, list[float]]]], pa
             for box in bp["boxes"]:
                 box.set(facecolor=color, alpha=0.55, edgecolor=color)
             ax.plot([], [], "s", color=color, alpha=0.7, label=label)
+            if reference:
+                rp = [i + (j - (len(planners) - 1) / 2) * width for i, s in enumerate(scenarios)
+                      if planner in reference.get(s, {})]
+                rv = [reference[s][planner] for s in scenarios if planner in reference.get(s, {})]
+                ax.plot(rp, rv, "D", color="k", mfc="w", ms=5, mew=1.1, zorder=6,
+                        label="paper (Table II mean)" if j == 0 else None)
         for i, s in enumerate(scenarios):
             if not data.get(s):
                 ax.text(i, 1.0, "not run", ha="center", va="bottom", fontsize=7, color="#888888", rotation=90)
@@ -245,9 +287,11 @@ def reward_over_time(series: dict[str, dict[str, np.ndarray]], path: str | os.Pa
                      title: str | None = None) -> Path:
     """``R_v(t)`` per scenario: mean +- std band over start configurations for each planner.
     ``series[scenario][planner]`` = ``(n_starts, T)`` array (formation: one row)."""
-    n = max(1, len(scenarios))
-    fig, axes = plt.subplots(1, n, figsize=(3.5 * n, 3.3), squeeze=False)
-    for ax, s in zip(axes[0], scenarios):
+    from matplotlib.ticker import MaxNLocator
+
+    fig, panels, spare = _panel_grid(len(scenarios), 4.2, 3.3)
+    for ax, s in zip(panels, scenarios):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         data = series.get(s, {})
         for planner in ("formation", "nocol", "sequential", "round-robin"):
             if planner not in data or len(data[planner]) == 0:
@@ -266,20 +310,24 @@ def reward_over_time(series: dict[str, dict[str, np.ndarray]], path: str | os.Pa
         ax.set_xlabel("time step t", fontsize=8)
         ax.tick_params(labelsize=7)
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(r"$R_v(t)$ (all robots)", fontsize=9)
+    for ax in panels[::3]:
+        ax.set_ylabel(r"$R_v(t)$ (all robots)", fontsize=9)
     handles, labels = [], []
-    for ax in axes[0]:
+    for ax in panels:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             key = lab.split(" (n=")[0]
             if key not in [x.split(" (n=")[0] for x in labels]:
                 handles.append(h)
                 labels.append(lab)
-    if handles:
+    if handles and spare is not None:
+        spare.legend(handles, labels, loc="center", fontsize=9, frameon=False,
+                     title="mean ± std over start configurations")
+    elif handles:
         fig.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
                    bbox_to_anchor=(0.5, -0.02))
     if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout(rect=(0, 0 if spare is not None else 0.06, 1, 1))
     return save(fig, path)
 
 
@@ -299,13 +347,24 @@ def scaling_figure(rows: list[dict], path: str | os.PathLike, title: str | None 
                     label="planning time (total)")
         if all("render_mean" in r for r in rows):
             a1.plot(k, g("render_mean"), "s:", color="#ff7f0e", ms=3, label="of which rendering")
+        if all("solve_mean" in r for r in rows):
+            a1.plot(k, g("solve_mean"), "^:", color="#9467bd", ms=3, label="of which MDP build + solve")
         if len(k) >= 2:
             c = np.polyfit(k, g("time_mean"), 1)
             a1.plot(k, np.polyval(c, k), "-", color="#999999", lw=0.9, label="linear fit")
         a1.set_xlabel("robots")
         a1.set_ylabel("planning time (s)")
         a1.grid(alpha=0.3)
-        a1.legend(fontsize=8)
+        handles, labels = a1.get_legend_handles_labels()
+        if all("views_mean" in r for r in rows):
+            a4 = a1.twinx()
+            a4.plot(k, g("views_mean") / 1000.0, "d--", color="#7f7f7f", ms=3, lw=1, label="views rendered (right)")
+            a4.set_ylabel("views rendered (thousands)", color="#7f7f7f")
+            a4.tick_params(axis="y", colors="#7f7f7f")
+            a4.set_ylim(bottom=0)
+            h4, l4 = a4.get_legend_handles_labels()
+            handles, labels = handles + h4, labels + l4
+        a1.legend(handles, labels, fontsize=7, loc="upper left")
         a2.errorbar(k, g("total_mean"), yerr=g("total_std"), fmt="o-", color="#1f77b4", ms=4, capsize=2,
                     label="total (mean of $R_v$)")
         a2.set_xlabel("robots")
@@ -342,14 +401,18 @@ def trajectory_views(scenario: Scenario, poses: list[np.ndarray], cameras: list,
     """Paper Fig. "traj": a bird's-eye panel of the joint plan (positions at ``times`` marked) and
     a grid of first-person views, one row per robot and one column per time in ``times``, rendered
     by ``renderer`` (:meth:`Renderer.image`). ``captions[(robot, t)]`` is printed under a view."""
-    from matplotlib.gridspec import GridSpec
+    from matplotlib.gridspec import GridSpec, GridSpecFromSubplotSpec
 
     n = len(poses)
     names = names or [f"robot {i}" for i in range(n)]
-    fig = plt.figure(figsize=(5.2 + 2.3 * len(times), max(5.2, 1.75 * n + 0.6)))
-    gs = GridSpec(n, 1 + len(times), figure=fig, width_ratios=[2.3 * max(1, n) / 2.2] + [1] * len(times),
-                  wspace=0.06, hspace=0.28)
-    ax = fig.add_subplot(gs[:, 0])
+    grid_w = 2.05 * len(times)
+    grid_h = 1.72 * n + 0.5
+    map_w = max(5.0, min(7.0, grid_h))
+    fig = plt.figure(figsize=(map_w + grid_w + 0.6, max(grid_h, map_w + 0.9)))
+    outer = GridSpec(1, 2, figure=fig, width_ratios=[map_w, grid_w], wspace=0.1, left=0.05, right=0.99,
+                     top=0.93, bottom=0.06)
+    inner = GridSpecFromSubplotSpec(n, len(times), subplot_spec=outer[0, 1], wspace=0.05, hspace=0.32)
+    ax = fig.add_subplot(outer[0, 0])
     draw_map(ax, scenario)
     draw_actors(ax, scenario)
     draw_paths(ax, poses, names)
@@ -358,20 +421,22 @@ def trajectory_views(scenario: Scenario, poses: list[np.ndarray], cameras: list,
         for i, p in enumerate(poses):
             p = np.asarray(p)
             if t < len(p):
-                ax.plot(p[t, 0], p[t, 1], marks[j % len(marks)], color=ROBOT_COLORS[i % len(ROBOT_COLORS)],
+                ax.plot(p[t, 0], p[t, 1], marks[j % len(marks)], color=robot_color(i, n),
                         mec="k", mew=0.7, ms=7, zorder=9)
-                draw_frustum(ax, p[t], cameras[i], ROBOT_COLORS[i % len(ROBOT_COLORS)], length=3.5, alpha=0.12)
+                draw_frustum(ax, p[t], cameras[i], robot_color(i, n), length=2.5, alpha=0.3)
         for a, actor in enumerate(scenario.actors):
             if t < len(actor.trajectory):
                 ax.plot(*actor.trajectory[t, :2], marks[j % len(marks)], color=ACTOR_COLORS[a % len(ACTOR_COLORS)],
                         mec="k", mew=0.7, ms=7, zorder=9)
         ax.plot([], [], marks[j % len(marks)], color="w", mec="k", label=f"t = {t}")
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.85, ncol=2)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, framealpha=0.85,
+              ncol=min(6, n + scenario.n_actors + len(times)))
     ax.set_title(title or f"{_label(scenario.name)}: joint plan", fontsize=10)
+    gs = inner
     for j, t in enumerate(times):
         imgs = _view_images(renderer, scenario, poses, cameras, t, size) if t < scenario.horizon else [None] * n
         for i in range(n):
-            a = fig.add_subplot(gs[i, 1 + j])
+            a = fig.add_subplot(gs[i, j])
             if imgs[i] is not None:
                 a.imshow(imgs[i])
             else:
@@ -379,7 +444,7 @@ def trajectory_views(scenario: Scenario, poses: list[np.ndarray], cameras: list,
             a.set_xticks([])
             a.set_yticks([])
             for sp in a.spines.values():
-                sp.set_edgecolor(ROBOT_COLORS[i % len(ROBOT_COLORS)])
+                sp.set_edgecolor(robot_color(i, n))
                 sp.set_linewidth(2.2)
             if i == 0:
                 a.set_title(f"t = {t}", fontsize=10)
@@ -392,7 +457,7 @@ def trajectory_views(scenario: Scenario, poses: list[np.ndarray], cameras: list,
 
 def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list, renderer,
                    path: str | os.PathLike, fps: float = 4.0, title: str | None = None,
-                   view_size: tuple[int, int] = (160, 120), dpi: int = 72) -> Path:
+                   view_size: tuple[int, int] | None = None, dpi: int = 80) -> Path:
     """Animated GIF of a plan: bird's-eye view (map, actors, robots with 2-D camera frusta and
     their paths so far) beside every robot's first-person view, one frame per time step."""
     import tempfile
@@ -403,32 +468,36 @@ def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list, r
     T = scenario.horizon
     cols = 1 if n <= 2 else 2 if n <= 4 else 3 if n <= 9 else 6
     rows = int(np.ceil(n / cols))
-    cell = 1.55 if n <= 9 else 1.0
-    fig = plt.figure(figsize=(4.6 + cols * cell * 1.33, max(4.6, rows * cell + 0.5)))
-    from matplotlib.gridspec import GridSpec
-
-    gs = GridSpec(rows, 1 + cols, figure=fig, width_ratios=[4.6 / (cell * 1.33)] + [1] * cols, wspace=0.05,
-                  hspace=0.12, left=0.06, right=0.99, top=0.92, bottom=0.08)
-    ax = fig.add_subplot(gs[:, 0])
+    view_size = view_size or ((200, 150) if n <= 4 else (128, 96))
+    M = 4.4  # bird's-eye panel, inches
+    ch = min(1.7 if n <= 4 else 1.15, (M - 0.1 * (rows - 1)) / rows)  # view height
+    cw = ch * view_size[0] / view_size[1]
+    left, gap, top, bottom = 0.55, 0.35, 0.62, 0.45
+    W = left + M + gap + cols * cw + (cols - 1) * 0.08 + 0.15
+    H = bottom + M + top
+    fig = plt.figure(figsize=(W, H))
+    ax = fig.add_axes([left / W, bottom / H, M / W, M / H])
+    y0 = bottom + M / 2 + (rows * ch + (rows - 1) * 0.1) / 2  # views centred on the map
     vaxes = []
     for i in range(n):
-        a = fig.add_subplot(gs[i // cols, 1 + i % cols])
+        r, c = divmod(i, cols)
+        a = fig.add_axes([(left + M + gap + c * (cw + 0.08)) / W, (y0 - (r + 1) * ch - r * 0.1) / H, cw / W, ch / H])
         a.set_xticks([])
         a.set_yticks([])
         for sp in a.spines.values():
-            sp.set_edgecolor(ROBOT_COLORS[i % len(ROBOT_COLORS)])
-            sp.set_linewidth(2.0)
+            sp.set_edgecolor(robot_color(i, n))
+            sp.set_linewidth(2.5)
         vaxes.append(a)
     blank = np.zeros((view_size[1], view_size[0], 3), dtype=np.uint8)
-    ims = [a.imshow(blank) for a in vaxes]
-    fig.suptitle(title or f"{_label(scenario.name)}", fontsize=9)
+    ims = [a.imshow(blank, aspect="auto") for a in vaxes]
+    fig.text(0.5, 1 - 0.12 / H, title or f"{_label(scenario.name)}", ha="center", va="top", fontsize=10)
 
     def frame(t: int):
         ax.clear()
         draw_map(ax, scenario)
-        ax.tick_params(labelsize=6)
-        ax.xaxis.label.set_size(7)
-        ax.yaxis.label.set_size(7)
+        ax.tick_params(labelsize=7)
+        ax.xaxis.label.set_size(8)
+        ax.yaxis.label.set_size(8)
         for a, actor in enumerate(scenario.actors):
             tr = actor.trajectory
             ax.plot(tr[:, 0], tr[:, 1], "-", color=ACTOR_COLORS[a % len(ACTOR_COLORS)], lw=1, alpha=0.35)
@@ -436,18 +505,19 @@ def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list, r
         draw_actor_shapes(ax, scenario, t)
         for i, p in enumerate(poses):
             p = np.asarray(p)
-            c = ROBOT_COLORS[i % len(ROBOT_COLORS)]
+            c = robot_color(i, n)
             ax.plot(p[:t + 1, 0], p[:t + 1, 1], "-", color=c, lw=1.2, zorder=6)
-            draw_frustum(ax, p[t], cameras[i], c, length=6.0)
+            draw_frustum(ax, p[t], cameras[i], c, length=5.0 if n > 9 else 6.0, alpha=0.25)
             ax.plot(p[t, 0], p[t, 1], "o", color=c, mec="k", mew=0.6, ms=5, zorder=8)
-        ax.set_title(f"t = {t} / {T - 1}", fontsize=8)
+        ax.set_title(f"t = {t} / {T - 1}", fontsize=9)
         for im, img in zip(ims, _view_images(renderer, scenario, poses, cameras, t, view_size)):
             im.set_data(img)
         return ims
 
     anim = FuncAnimation(fig, frame, frames=T, blit=False)
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(suffix=".gif", dir=path.parent if path.parent.exists() else None)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix=".gif", dir=path.parent)
     os.close(fd)
     try:
         anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)

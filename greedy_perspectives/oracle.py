@@ -40,9 +40,14 @@ from .camera import state_poses
 from .geometry import SceneGeometry
 from .scenario import Camera, Scenario
 
-__all__ = ["RewardOracle", "OracleStats", "view_reward", "marginal_gain", "default_cache_dir", "CACHE_ENV"]
+__all__ = ["RewardOracle", "OracleStats", "view_reward", "marginal_gain", "default_cache_dir", "CACHE_ENV",
+           "INSIDE_MODES"]
 
 CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
+#: What a camera inside an obstacle sees: ``blind`` (nothing: the physical answer, the default) or
+#: ``near-clip`` (what a plain OpenGL render gives: the near plane cuts a window into the faces
+#: around the camera; the authors' renderer, used by ``compat="authors-code"``).
+INSIDE_MODES = ("blind", "near-clip")
 _MAGIC = b"GPCACHE1\n"
 _COMPACT_AT = 64  # chunks per key before they are merged into one on load
 # Bump when the renderer's output changes without a shader change.
@@ -179,8 +184,10 @@ class RewardOracle:
             return self.scenario.robots[int(robot)].camera
         raise ValueError(f"robot must be an index in 0..{self.scenario.n_robots - 1} or a Camera, got {robot!r}")
 
-    def camera_key(self, camera: Camera) -> str:
+    def camera_key(self, camera: Camera, inside: str = "blind") -> str:
         """The cache key of ``camera`` in this scenario: a SHA-256 of everything that changes answers."""
+        if inside not in INSIDE_MODES:
+            raise ValueError(f"inside must be one of {INSIDE_MODES}, got {inside!r}")
         desc = {
             "version": RENDERER_VERSION,
             "geometry": self._geometry_digest,
@@ -190,13 +197,16 @@ class RewardOracle:
             "grid": [self.scenario.world.grid_size, self.scenario.world.flight_altitude,
                      self.scenario.motion.headings],
         }
+        if inside != "blind":
+            desc["inside"] = inside
         return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
 
     # -- queries --------------------------------------------------------------------------------
 
-    def densities(self, robot: int | Camera, states: np.ndarray) -> np.ndarray:
+    def densities(self, robot: int | Camera, states: np.ndarray, inside: str = "blind") -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera from discrete states ``(n, 4)``
-        = ``x, y, heading, t`` (the pose is the cell centre at the flight altitude)."""
+        = ``x, y, heading, t`` (the pose is the cell centre at the flight altitude). ``inside``:
+        what a camera inside an obstacle sees (see :data:`INSIDE_MODES`)."""
         camera = self.camera_of(robot)
         states = np.asarray(states)
         if states.ndim != 2 or states.shape[1] != 4 or not np.issubdtype(states.dtype, np.integer):
@@ -207,7 +217,7 @@ class RewardOracle:
             v = states[:, col]
             if len(v) and (v.min() < 0 or v.max() >= hi):
                 raise ValueError(f"states: {name} must be in 0..{hi - 1}, got {int(v.min())}..{int(v.max())}")
-        table = self._table(camera)
+        table = self._table(camera, inside)
         x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
         known = table.known[t, x, y, h]
         if not known.all() and self._refresh(camera, table):  # another process may have them
@@ -221,16 +231,17 @@ class RewardOracle:
             for tt in np.unique(miss[:, 3]):
                 sel = np.unique(miss[miss[:, 3] == tt][:, :3], axis=0)
                 poses = state_poses(self.scenario.world, K, sel)
-                values = self._render(camera, poses, int(tt))
+                values = self._render(camera, poses, int(tt), inside)
                 table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
                 table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
                 full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
-                self._persist(camera, "states", full.astype(np.int32), values)
+                self._persist(table, "states", full.astype(np.int32), values)
         return table.values[t, x, y, h]
 
-    def densities_at(self, camera: int | Camera, poses: np.ndarray, t: int) -> np.ndarray:
+    def densities_at(self, camera: int | Camera, poses: np.ndarray, t: int, inside: str = "blind") -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index or a Camera) from
-        continuous poses ``(n, 4)`` = ``x, y, z, yaw`` at time step ``t``."""
+        continuous poses ``(n, 4)`` = ``x, y, z, yaw`` at time step ``t``. ``inside``: what a camera
+        inside an obstacle sees (see :data:`INSIDE_MODES`)."""
         cam = self.camera_of(camera)
         poses = np.asarray(poses, dtype=np.float64)
         if poses.ndim != 2 or poses.shape[1] != 4:
@@ -239,7 +250,7 @@ class RewardOracle:
             raise ValueError("poses must be finite")
         if not isinstance(t, (int, np.integer)) or not 0 <= t < self.scenario.horizon:
             raise ValueError(f"t must be an integer in 0..{self.scenario.horizon - 1}, got {t!r}")
-        table = self._table(cam)
+        table = self._table(cam, inside)
         keys = [_pose_key(int(t), p) for p in poses]
         out = np.empty((len(poses), self.n_faces), dtype=np.float32)
         missing = [i for i, k in enumerate(keys) if k not in table.poses]
@@ -251,26 +262,26 @@ class RewardOracle:
             uniq = list(dict.fromkeys(keys[i] for i in missing))
             first = {k: i for i, k in reversed(list(enumerate(keys)))}
             sel = poses[[first[k] for k in uniq]]
-            values = self._render(cam, sel, int(t))
+            values = self._render(cam, sel, int(t), inside)
             for k, v in zip(uniq, values):
                 table.poses[k] = v
             rows = np.concatenate([np.full((len(sel), 1), float(t)), sel], axis=1)
-            self._persist(cam, "poses", rows, values)
+            self._persist(table, "poses", rows, values)
         for i, k in enumerate(keys):
             out[i] = table.poses[k]
         return out
 
-    def _render(self, camera: Camera, poses: np.ndarray, t: int) -> np.ndarray:
+    def _render(self, camera: Camera, poses: np.ndarray, t: int, inside: str) -> np.ndarray:
         t0 = time.perf_counter()
-        counts = self.renderer.counts(camera, poses, t)
+        counts = self.renderer.counts(camera, poses, t, inside=inside)
         self.stats.render_seconds += time.perf_counter() - t0
         self.stats.render_calls += 1
         return (counts * camera.count_scale / self.face_areas).astype(np.float32)
 
     # -- cache ----------------------------------------------------------------------------------
 
-    def _table(self, camera: Camera) -> _StateTable:
-        key = self.camera_key(camera)
+    def _table(self, camera: Camera, inside: str = "blind") -> _StateTable:
+        key = self.camera_key(camera, inside)
         table = self._tables.get(key)
         if table is None:
             table = _StateTable(self._shape, self.n_faces)
@@ -349,13 +360,11 @@ class RewardOracle:
             print(f"greedy-perspectives: ignoring corrupted cache file {path} ({exc}); its entries will be "
                   f"recomputed (moved to {bad.name})", file=sys.stderr)
 
-    def _persist(self, camera: Camera, kind: str, rows: np.ndarray, values: np.ndarray) -> None:
+    def _persist(self, table: _StateTable, kind: str, rows: np.ndarray, values: np.ndarray) -> None:
         if self.cache_dir is None or not len(rows):
             return
         try:
-            key = self.camera_key(camera)
-            name = self._write_chunk(key, kind, rows, values)
-            self._tables[key].seen.add(name)
+            table.seen.add(self._write_chunk(table.key, kind, rows, values))
         except OSError as exc:  # a full or read-only disk must not stop planning
             if not self._quiet:
                 print(f"greedy-perspectives: cannot write the oracle cache in {self.cache_dir} ({exc})",
@@ -371,7 +380,7 @@ class RewardOracle:
         header = json.dumps({"key": key, "kind": kind, "n": len(rows), "faces": int(values.shape[1]),
                              "sha256": hashlib.sha256(payload).hexdigest(), "version": __version__}).encode()
         self._chunk_counter += 1
-        name = f"{time.time_ns():020d}-{os.getpid()}-{self._chunk_counter}.gpc"
+        name = f"{kind}-{time.time_ns():020d}-{os.getpid()}-{self._chunk_counter}.gpc"
         fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".part")
         try:
             with os.fdopen(fd, "wb") as fh:
@@ -386,6 +395,26 @@ class RewardOracle:
                 pass
             raise
         return name
+
+    # -- memory ---------------------------------------------------------------------------------
+
+    def memo_size(self, camera: int | Camera) -> tuple[int, int]:
+        """``(discrete states, continuous poses)`` held in memory for ``camera``."""
+        table = self._tables.get(self.camera_key(self.camera_of(camera)))
+        return (0, 0) if table is None else (int(table.known.sum()), len(table.poses))
+
+    def forget(self, camera: int | Camera, poses_only: bool = False) -> None:
+        """Drop ``camera``'s in-memory answers (all, or only the continuous poses) to bound memory;
+        answers on disk stay there and are reloaded or recomputed on demand, never wrong."""
+        for inside in INSIDE_MODES:
+            key = self.camera_key(self.camera_of(camera), inside)
+            if poses_only:
+                table = self._tables.get(key)
+                if table is not None:
+                    table.poses.clear()
+                    table.seen = {n for n in table.seen if not n.startswith("poses-")}
+            else:
+                self._tables.pop(key, None)
 
     # -- lifetime -------------------------------------------------------------------------------
 

@@ -25,7 +25,7 @@ import os
 import platform
 import sys
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -69,13 +69,14 @@ def _tex(s: str) -> str:
     s = str(s).replace("**", "")
     s = s.replace("\\", r"\textbackslash{}")
     s = s.replace("r_c", "\x00RC\x00")
+    s = s.replace("|", "\x00BAR\x00")
     for a, b in (("&", r"\&"), ("%", r"\%"), ("_", r"\_"), ("#", r"\#"), ("$", r"\$"), ("{", r"\{"),
                  ("}", r"\}"), ("~", r"\~{}"), ("^", r"\^{}")):
         s = s.replace(a, b)
     for a, b in (("±", r"$\pm$"), ("×", r"$\times$"), ("Δ", r"$\Delta$"), ("≤", r"$\le$"), ("≥", r"$\ge$"),
                  ("−", "-"), ("→", r"$\rightarrow$"), ("·", r"$\cdot$"), ("—", "--"), ("–", "--"),
-                 ("✅", "(ok)"), ("❌", "(MISS)"), ("⬜", "(--)"), ("²", r"$^2$"), ("≈", r"$\approx$"),
-                 ("\x00RC\x00", r"$r_c$"), ("`", "")):
+                 ("✅", "(ok)"), ("❌", "(MISS)"), ("⬜", "(--)"), ("²", r"$^2$"), ("µ", r"$\mu$"), ("≈", r"$\approx$"),
+                 ("\x00RC\x00", r"$r_c$"), ("\x00BAR\x00", r"$|$"), ("`", "")):
         s = s.replace(a, b)
     return s
 
@@ -141,10 +142,14 @@ class ReportData:
         self.runs = runs
         self.by: dict[tuple, list[dict]] = defaultdict(list)
         self.scaling_runs: dict[int, list[dict]] = defaultdict(list)
+        names = sorted({r["scenario"] for r in runs if r.get("group") == "scaling"})
+        #: the scenario of the scaling experiment (Large in the paper; the first other one otherwise)
+        self.scaling_scenario: str | None = "large" if "large" in names else (names[0] if names else None)
         for r in runs:
             group = r.get("group", "main")
             if group == "scaling":
-                self.scaling_runs[int(r.get("robots_requested") or r["robots"])].append(r)
+                if r["scenario"] == self.scaling_scenario:
+                    self.scaling_runs[int(r.get("robots_requested") or r["robots"])].append(r)
                 continue
             self.by[(group, r["scenario"], r["planner"], r["compat"])].append(r)
         for lst in list(self.by.values()) + list(self.scaling_runs.values()):
@@ -326,7 +331,10 @@ def _scaling_rows(data: ReportData) -> list[dict]:
         rend = _ms(r["seconds"].get("render", 0.0) for r in rs)
         per = _ms(r["per_robot_view_reward"] for r in rs)
         tot = _ms(r["mean_view_reward"] for r in rs)
+        bs = _ms(r["seconds"].get("build", 0.0) + r["seconds"].get("solve", 0.0) for r in rs)
+        miss = _ms(r["cache"].get("misses", 0) for r in rs)
         rows.append({"robots": k, "n": t[2], "time_mean": t[0], "time_std": t[1], "render_mean": rend[0],
+                     "solve_mean": bs[0], "solve_std": bs[1], "views_mean": miss[0],
                      "per_mean": per[0], "per_std": per[1], "total_mean": tot[0], "total_std": tot[1],
                      "starts": sorted(r["start"] for r in rs)})
     return rows
@@ -448,7 +456,14 @@ def claims(data: ReportData, traj: dict[str, dict] | None = None) -> list[Claim]
         c = np.polyfit(k, t, 1)
         r2 = 1 - float(((t - np.polyval(c, k)) ** 2).sum()) / max(float(((t - t.mean()) ** 2).sum()), 1e-300)
         ok = r2 >= LINEAR_R2
-        ours = f"R² = {r2:.3f} of a linear fit ({c[0]:.2f} s per robot); {t[0]:.2f} s ({ks[0]}) → {t[-1]:.2f} s ({ks[-1]})"
+        tb = np.array([r["solve_mean"] for r in rows])
+        cb = np.polyfit(k, tb, 1)
+        r2b = 1 - float(((tb - np.polyval(cb, k)) ** 2).sum()) / max(float(((tb - tb.mean()) ** 2).sum()), 1e-300)
+        views = [r["views_mean"] for r in rows]
+        ours = (f"total time: R² = {r2:.3f} of a linear fit ({c[0]:.2f} s per robot), {t[0]:.2f} s ({ks[0]}) → "
+                f"{t[-1]:.2f} s ({ks[-1]} robots), i.e. ×{t[-1] / t[0]:.1f} for ×{ks[-1] / ks[0]:.0f} robots; it is "
+                f"mostly rendering, and the views rendered grow sub-linearly ({views[0]:,.0f} → {views[-1]:,.0f}); "
+                f"build+solve alone: R² = {r2b:.3f}, {tb[0]:.3f} s → {tb[-1]:.3f} s")
         incr = np.diff(t)
         later = float(incr.mean())
         first_cost = float(t[0]) if ks[0] == 1 else math.nan
@@ -511,12 +526,13 @@ def split_views(record: dict, scenario, renderer, times: tuple[int, ...] = paper
             fractions[(i, t)] = [float(c) / ids.size for c in counts]
     n = len(record["trajectories"])
     views = {k: [a for a, f in enumerate(v) if f >= VIEW_FRACTION] for k, v in fractions.items()}
-    desc, ok = [], True
+    desc, ok, parts = [], True, []
     for j, t in enumerate(times):
         vt = [views.get((i, t)) for i in range(n)]
         if any(v is None for v in vt):
             ok = False
             desc.append(f"t={t}: beyond the horizon")
+            parts.append(False)
             continue
         both = sum(len(v) == scenario.n_actors for v in vt)
         if j == 1:  # the middle time: pairs, each viewing one actor
@@ -529,7 +545,8 @@ def split_views(record: dict, scenario, renderer, times: tuple[int, ...] = paper
             good = both == n
             desc.append(f"t={t}: {both}/{n} view both actors")
         ok &= good
-    return {"fractions": fractions, "views": views, "verdict": bool(ok), "summary": "; ".join(desc),
+        parts.append(bool(good))
+    return {"fractions": fractions, "views": views, "verdict": bool(ok), "summary": "; ".join(desc), "parts": parts,
             "start": record["start"], "compat": record["compat"]}
 
 
@@ -595,8 +612,31 @@ def deviations_table(data: ReportData, rescored: dict[str, list[float] | str] | 
                  "Sequential planner (Δ vs paper mode), all of them together (authors-code), and the formation "
                  "baseline as the authors coded it vs the paper's.",
                  ["Test", "Sequential, paper mode", "H+1 averaging (recomputed)", "stationary dx+dy==0",
-                  "state-keyed camera cache (as reported)", "same plans, own cameras", "sum of the three", "authors-code (all)", "Formation, paper",
+                  "state-keyed camera cache (as reported)", "same plans, own cameras", "sum of the three",
+                  "authors-code (all)", "Formation, paper",
                   "Formation, authors"], rows)
+
+
+def formation_table(data: ReportData) -> Table:
+    """The formation baseline per mode: robots flown and counted, reward, and the collisions it ignores."""
+    rows = []
+    for s in paper.SCENARIOS:
+        row = [s.capitalize()]
+        for mode in ("paper", "authors-code"):
+            rs = data.main(s, "formation", mode)
+            if not rs:
+                row += [NOT_RUN, NOT_RUN]
+                continue
+            r = rs[0]
+            seq = _ms(data.values("main", s, "sequential", mode))
+            vs = "" if seq[2] == 0 else f", Sequential/Formation ×{seq[0] / r['per_robot_view_reward']:.3f}"
+            row += [f"{r['per_robot_view_reward']:.1f} ({r['robots']} flown / {r['robots_counted']} counted){vs}",
+                    f"{r['env_collisions']} env robot-steps, {r['inter_robot_collisions']} inter-robot, r_c {r['collision_rate']}"]
+        rows.append(row)
+    return Table("formation", "The formation baseline in both modes: per-robot view reward, and the environment and "
+                 "inter-robot collisions it ignores (robot-steps in a blocked cell; same-cell pairs).",
+                 ["Test", "paper mode: reward", "paper mode: collisions", "authors-code: reward",
+                  "authors-code: collisions"], rows)
 
 
 def timing_table(data: ReportData) -> Table:
@@ -621,12 +661,14 @@ def timing_table(data: ReportData) -> Table:
 
 def scaling_table(data: ReportData) -> Table:
     rows = [[str(r["robots"]), str(r["n"]), f"{r['time_mean']:.2f} ± {r['time_std']:.2f}", f"{r['render_mean']:.2f}",
+             f"{r['solve_mean']:.3f}", f"{r['views_mean']:,.0f}",
              f"{r['per_mean']:.1f} ± {r['per_std']:.1f}", f"{r['total_mean']:.1f} ± {r['total_std']:.1f}"]
             for r in _scaling_rows(data)]
-    return Table("scaling", "Scaling in Large (Sequential, paper mode, each run with an empty oracle cache): "
+    name = (data.scaling_scenario or "large").capitalize()
+    return Table("scaling", f"Scaling in {name} (Sequential, paper mode, each run with an empty oracle cache): "
                  "planning time and view reward vs the number of robots, mean ± std over start configurations.",
-                 ["Robots", "Starts", "Planning time s", "of which render s", "Per-robot view reward",
-                  "Total view reward (mean R_v)"], rows)
+                 ["Robots", "Starts", "Planning time s", "of which render s", "build+solve s", "Views rendered",
+                  "Per-robot view reward", "Total view reward (mean R_v)"], rows)
 
 
 def coverage_table(data: ReportData) -> Table:
@@ -708,8 +750,9 @@ def _first_start(data: ReportData, s: str, planner: str = "sequential", mode: st
 
 
 def make_figures(out: Path, data: ReportData, scenarios: dict, renderers: _Renderers,
-                 traj: dict, progress: Callable[[str], None]) -> dict[str, str]:
-    """Every figure; returns name -> relative path, or name -> "failed: ..." / "not run"."""
+                 traj: dict, progress: Callable[[str], None], only: set[str] | None = None) -> dict[str, str]:
+    """Every figure (or those named in ``only``); returns name -> relative path, or name ->
+    "failed: ..." / "not run"."""
     from . import figures as F
 
     fig_dir = out / "figures"
@@ -717,6 +760,8 @@ def make_figures(out: Path, data: ReportData, scenarios: dict, renderers: _Rende
     made: dict[str, str] = {}
 
     def attempt(name: str, fn: Callable[[], Path | None]) -> None:
+        if only is not None and name not in only:
+            return
         progress(f"figure {name}")
         try:
             p = fn()
@@ -742,8 +787,11 @@ def make_figures(out: Path, data: ReportData, scenarios: dict, renderers: _Rende
             values[mode] = panel
         if not any(values.values()):
             return None
+        ref = {s: {"nocol": paper.TABLE_II[s].nocol_mean / paper.TABLE_II[s].formation,
+                   "sequential": paper.TABLE_II[s].seq_mean / paper.TABLE_II[s].formation} for s in paper.SCENARIOS}
         return F.normalised_boxplots(values, fig_dir / "results_normalised.png", list(paper.SCENARIOS),
-                                     titles={m: f"{MODE_TITLES[m]}: per start, / Formation" for m in MODES})
+                                     titles={m: f"{MODE_TITLES[m]}: per start, / Formation" for m in MODES},
+                                     reference=ref)
 
     attempt("results_normalised", box)
     for mode in MODES:
@@ -769,7 +817,7 @@ def make_figures(out: Path, data: ReportData, scenarios: dict, renderers: _Rende
 
     rows = _scaling_rows(data)
     attempt("scaling", lambda: F.scaling_figure(rows, fig_dir / "scaling.png",
-                                                title="Large: Sequential with 1..18 robots, empty cache per run")
+                                                title=f"Scaling: Sequential, {_scaling_label(data)}, empty cache per run")
             if rows else None)
 
     def traj_fig():
@@ -781,7 +829,7 @@ def make_figures(out: Path, data: ReportData, scenarios: dict, renderers: _Rende
         tv = traj.get("paper") or {}
         caps = {}
         for (i, t), fr in tv.get("fractions", {}).items():
-            caps[(i, t)] = " · ".join(f"A{a} {100 * f:.1f}%" for a, f in enumerate(fr))
+            caps[(i, t)] = " · ".join(f"{sc.actors[a].name} {100 * f:.1f}%" for a, f in enumerate(fr))
         return F.trajectory_views(sc, poses, cams, renderers.get(sc), fig_dir / "split_trajectory.png",
                                   times=paper.TRAJ_TIMES, names=nm, captions=caps,
                                   title=f"Split: Sequential plan, start {rec['start']} (paper mode)")
@@ -837,17 +885,60 @@ def _command(out: Path, figures: bool) -> str:
     return f"greedy_perspectives.report.write_report({str(out)!r}, figures={figures})"
 
 
+def _scaling_label(data: ReportData) -> str:
+    if not data.scaling_runs:
+        return NOT_RUN
+    ks = sorted(data.scaling_runs)
+    return f"{data.scaling_scenario.capitalize()}, {ks[0]}..{ks[-1]} robots"
+
+
+def _scaling_note(data: ReportData) -> str:
+    rows = _scaling_rows(data)
+    if not rows:
+        return ""
+    per_view = [r["render_mean"] / r["views_mean"] * 1e6 for r in rows if r["views_mean"]]
+    rng = f"{min(per_view):.0f}–{max(per_view):.0f} µs" if per_view else NOT_RUN
+    return ("Every scaling run starts from an empty oracle cache, so its time includes rendering every view it "
+            "needs (*views rendered* = cache misses; robots 1.. share cameras by tilt, so later robots reuse "
+            "earlier robots' views). The wall-clock times are noisy: the sweep ran two worker processes on a "
+            f"shared machine and the mean time per rendered view varied over {rng} between team sizes; the "
+            "number of views rendered is the deterministic part of the cost." + _scaling_consistency(data))
+
+
+def _scaling_consistency(data: ReportData) -> str:
+    """Sanity check: a scaling run with the scenario's full team must equal the main paper-mode
+    Sequential run of the same start (same planner, same robots; only the cache differs)."""
+    name = data.scaling_scenario
+    full = {r["start"]: r for r in data.main(name, "sequential", "paper")} if name else {}
+    pairs, scale = [], 1.0
+    for k, rs in data.scaling_runs.items():
+        for r in rs:
+            m = full.get(r["start"])
+            if m is not None and r["robots"] == m["robots"]:
+                pairs.append(abs(float(r["per_robot_view_reward"]) - float(m["per_robot_view_reward"])))
+                scale = max(scale, abs(float(m["per_robot_view_reward"])))
+    if not pairs:
+        return ""
+    worst = max(pairs)
+    verdict = "consistent" if worst <= 1e-6 * scale else "**inconsistent**"
+    return (f" Consistency check: the {len(pairs)} scaling runs with the full team and the main paper-mode Sequential "
+            f"runs of the same starts differ by at most {worst:.3g} in per-robot view reward ({verdict}).")
+
+
 def _deviation_text(data: ReportData, scenarios: dict) -> list[str]:
     """The systematic differences from the published numbers, with what the run files say."""
     L = []
+    fr = [abs(data.formation(s, "authors-code") / paper.TABLE_II[s].formation - 1) for s in paper.SCENARIOS
+          if data.formation(s, "authors-code") is not None]
+    form_note = ("" if not fr else f" (the authors-code formation, averaged over H, is within {100 * max(fr):.1f}% "
+                 "of the published formation values)")
     hs = ", ".join(f"{s.capitalize()} H={scenarios[s].horizon}: ×{scenarios[s].horizon / (scenarios[s].horizon + 1):.4f} "
                    f"({_pct(scenarios[s].horizon / (scenarios[s].horizon + 1) - 1)})"
                    for s in paper.SCENARIOS if s in scenarios)
     L.append("1. **H+1 averaging.** The authors' scripts take the mean of a per-step CSV column that has H+1 rows, "
              "the last one empty, so every sequential per-robot reward is scaled by H/(H+1): " + hs + ". "
              "The column *H+1 averaging* recomputes it from the paper-mode runs' `view_reward` lists; "
-             "authors-code mode applies it to the sequential planners (not to the formation, whose published "
-             "values are matched without it).")
+             "authors-code mode applies it to the sequential planners only" + form_note + ".")
     # formation: which groups did the authors' formation optimise
     parts = []
     for s in paper.SCENARIOS:
@@ -946,7 +1037,7 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
         t2 = {m: table_ii(data, m) for m in MODES}
         cl = claims(data, traj)
         tables = [coverage_table(data), t1, t2["authors-code"][0], t2["paper"][0], claims_table(cl),
-                  deviations_table(data, rescored), timing_table(data), scaling_table(data)]
+                  deviations_table(data, rescored), formation_table(data), timing_table(data), scaling_table(data)]
         tdir = out / "tables"
         for t in tables:
             write_text_atomic(tdir / f"{t.key}.tex", t.latex())
@@ -997,8 +1088,10 @@ def _compose(out, data, scenarios, tables, t2, cl, traj, made, figures, sweep_se
     pc = t2["paper"][1]
     pr = [f"{s.capitalize()} ×{pc[(s, 'sequential')].ratio:.3f}" for s in paper.SCENARIOS
           if pc[(s, "sequential")].ours is not None]
+    pf = [f"{s.capitalize()} ×{pc[(s, 'formation')].ratio:.3f}" for s in paper.SCENARIOS
+          if pc[(s, "formation")].ours is not None]
     L.append("- **paper mode** (the paper's method, our headline): Sequential ours/paper " +
-             (", ".join(pr) if pr else NOT_RUN) + ".")
+             (", ".join(pr) if pr else NOT_RUN) + "; Formation ours/paper " + (", ".join(pf) if pf else NOT_RUN) + ".")
     fails = [c for c in cl if c.holds is False]
     holds = [c for c in cl if c.holds]
     nr = [c for c in cl if c.holds is None]
@@ -1046,10 +1139,32 @@ def _compose(out, data, scenarios, tables, t2, cl, traj, made, figures, sweep_se
           "The *sum of the three* adds the three single effects; comparing it with *authors-code (all)* shows "
           "how much the effects interact.", ""]
 
+    L += ["## Notes on the results", ""]
+    pc, ac = t2["paper"][1], t2["authors-code"][1]
+    fr = [(s, pc[(s, "formation")], pc[(s, "sequential")]) for s in paper.SCENARIOS
+          if pc[(s, "formation")].ours is not None]
+    if fr:
+        above = [s.capitalize() for s, f, q in fr if q.ours is not None and f.ours > q.ours]
+        L.append("- **The formation baseline done as the paper describes is much stronger than the published one.** "
+                 "Paper-mode Formation / published: " + ", ".join(f"{s.capitalize()} ×{f.ratio:.3f}" for s, f, _ in fr)
+                 + ". It beats our Sequential planner in " + (", ".join(above) if above else "no scenario")
+                 + " — this is why the paper-mode claims about Formation fail. It ignores the motion model and all "
+                 "collisions (table below), so it is optimistic, as the paper says.")
+    L += ["", by["formation"].markdown(), ""]
+    rc = [(s, pc[(s, "rc")], ac[(s, "rc")]) for s in paper.SCENARIOS if pc[(s, "rc")].ours is not None
+          and ac[(s, "rc")].ours is not None]
+    if rc:
+        L.append("- **Collision rate r_c of Seq. w/o inter-robot**, paper mode / authors-code mode / published: " +
+                 ", ".join(f"{s.capitalize()} {p_.ours:.1f} / {a_.ours:.1f} / {p_.paper:g}" for s, p_, a_ in rc) +
+                 ". r_c differs between the modes; which quirk changes it is not isolated here (the quirk runs use "
+                 "the constrained planner).")
+        L.append("")
+
     L += ["## Timing", "", f"- Sweep wall time (the whole `reproduce` sweep): {wall}.",
           f"- Sum of the per-run planning times in the run files: {total_run_s:.1f} s.", "",
-          "### Scaling (Large, 1..18 robots)", "", by["scaling"].markdown() if by["scaling"].rows else f"Scaling: {NOT_RUN}.",
-          "", "<details><summary>Per-run planning times (every group)</summary>", "", by["timing"].markdown(), "",
+          f"### Scaling ({_scaling_label(data)})", "",
+          by["scaling"].markdown() if by["scaling"].rows else f"Scaling: {NOT_RUN}.", "", _scaling_note(data), "",
+          "<details><summary>Per-run planning times (every group)</summary>", "", by["timing"].markdown(), "",
           "</details>", ""]
 
     L += ["## Figures", ""]
@@ -1071,15 +1186,19 @@ def _compose(out, data, scenarios, tables, t2, cl, traj, made, figures, sweep_se
         for mode in MODES:
             fig(f"reward_over_time_{mode}", f"R_v(t) over time, {MODE_TITLES[mode]}: mean ± std over starts per planner "
                 "(Forest's formation flies 3 robots).")
-        fig("scaling", "Scaling in Large (paper Fig. scale): planning time (left) and view reward (right) vs robots, "
-            "mean ± std over starts.")
+        fig("scaling", f"Scaling ({_scaling_label(data)}; paper Fig. scale): planning time (left; grey: views "
+            "rendered) and view reward (right: total and per robot) vs robots, mean ± std over starts.")
         tv = traj.get("paper")
-        verdict = ("" if tv is None or "verdict" not in tv else
-                   (" **Our figure shows the paper's pattern.** " if tv["verdict"] else
-                    " **Our figure does not show the paper's pattern:** ") + tv["summary"] + ".")
+        if tv is None or "verdict" not in tv:
+            verdict = ""
+        else:
+            n_ok = sum(tv["parts"])
+            shown = ("shows the paper's pattern" if tv["verdict"] else "does not show the paper's pattern"
+                     if n_ok == 0 else f"shows the paper's pattern only in part ({n_ok} of {len(tv['parts'])} times)")
+            verdict = f" **Our figure {shown}:** " + tv["summary"] + "."
         fig("split_trajectory", "Split, Sequential plan (paper Fig. traj): bird's-eye plan with the positions and "
             "camera wedges at t = 2, 9, 14 and each robot's first-person views rendered by our renderer (caption: "
-            "share of the image showing actor A0, A1). The paper: all robots view both actors at t=2, pairs each "
+            "share of the image showing each actor). The paper: all robots view both actors at t=2, pairs each "
             "view one actor by t=9, all view both again by t=14." + verdict)
         gifs = [(s, made.get(f"{s}_gif", NOT_RUN)) for s in paper.SCENARIOS if f"{s}_gif" in made]
         if gifs:

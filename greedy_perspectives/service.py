@@ -27,6 +27,7 @@ import asyncio
 import base64
 import collections
 import concurrent.futures
+import enum
 import logging
 import math
 import signal
@@ -41,7 +42,7 @@ import orjson
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import Response
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, model_validator
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from . import __version__
@@ -296,6 +297,9 @@ def _validation_response(exc: RequestValidationError) -> Response:
         detail = (err.get("ctx") or {}).get("error", "")
         pos = loc[1] if len(loc) > 1 else "?"
         return _error_response(400, "body", f"body: malformed JSON at character {pos}: {detail}")
+    if loc[:2] == ("path", "scenario"):
+        return _error_response(404, "scenario", f"scenario: unknown scenario {err.get('input')!r}; loaded: "
+                                                f"{(err.get('ctx') or {}).get('expected', '')}")
     path = _loc_path(loc)
     if kind == "too_long" and loc and loc[-1] in ("views", "queries", "states", "poses", "prior"):
         return _error_response(413, path, f"{path}: more than the limit of {MAX_QUERIES} entries per request")
@@ -548,13 +552,8 @@ class OracleWorker:
         inline cameras (LRU; their answers stay on disk), and clear a camera's continuous-pose memo
         past MAX_MEMO_POSES entries (recomputed or reloaded on demand, never wrong)."""
         oracle = self._oracles[scenario]
-        tables = getattr(oracle, "_tables", None)
-        if not isinstance(tables, dict):
-            return
-        table = tables.get(oracle.camera_key(camera))
-        poses = getattr(table, "poses", None)
-        if isinstance(poses, dict) and len(poses) > MAX_MEMO_POSES:
-            poses.clear()
+        if oracle.memo_size(camera)[1] > MAX_MEMO_POSES:
+            oracle.forget(camera, poses_only=True)
         if camera in self._robot_cameras[scenario]:
             return
         lru = self._inline[scenario]
@@ -562,7 +561,7 @@ class OracleWorker:
         lru.move_to_end(camera)
         while len(lru) > MAX_INLINE_CAMERAS:
             old, _ = lru.popitem(last=False)
-            tables.pop(oracle.camera_key(old), None)
+            oracle.forget(old)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -806,10 +805,36 @@ class _BodyLimit:
 _ERRORS = {s: {"model": ErrorBody} for s in (400, 404, 413, 422, 503)}
 
 
+def _body_doc(model: type[BaseModel]) -> dict:
+    """``openapi_extra`` declaring ``model`` as the JSON request body (bodies are parsed by
+    :func:`_parse`, not by FastAPI, so the schema is declared here and added in ``_openapi``)."""
+    return {"requestBody": {"required": True, "content": {"application/json": {
+        "schema": {"$ref": f"#/components/schemas/{model.__name__}"}}}}}
+
+
+async def _parse(request: Request, model: type[BaseModel]) -> Any:
+    """Parse and validate the body in one pass of pydantic's JSON parser: faster than json.loads
+    plus validation, and it reads NaN/Infinity (and 1e400 as inf) so that the finite-number check
+    rejects them naming the field; a syntax error is a 400."""
+    body = await request.body()
+    try:
+        return model.model_validate_json(body)
+    except ValidationError as exc:
+        errors = exc.errors(include_url=False)
+        for err in errors:
+            if err.get("type") == "json_invalid":
+                detail = (err.get("ctx") or {}).get("error", err.get("msg", ""))
+                raise RequestError(400, "body", f"malformed JSON: {detail}" if body.strip() else
+                                   "expected a JSON object, got an empty body") from None
+        raise RequestValidationError([dict(e, loc=("body",) + tuple(e.get("loc", ()))) for e in errors]) from None
+
+
 def create_app(worker: OracleWorker) -> FastAPI:
     """The FastAPI app over ``worker``: its lifespan starts the worker (if needed) and stops it
     (after uvicorn has finished the in-flight requests) on shutdown."""
     state: dict[str, Any] = {}
+    # the loaded names as an enum: the schema lists them, and an unknown one is a 404
+    Name = enum.Enum("ScenarioName", {n: n for n in worker.scenarios}, type=str)  # type: ignore[misc]
 
     @asynccontextmanager
     async def lifespan(app: FastAPI):
@@ -844,11 +869,21 @@ def create_app(worker: OracleWorker) -> FastAPI:
         log.exception("unexpected error on %s", request.url.path)
         return _error_response(500, "server", f"server: internal error ({type(exc).__name__})")
 
-    def scenario_of(name: str) -> Scenario:
-        sc = worker.scenarios.get(name)
+    def route(method: str, path: str, **kw: Any):
+        """``app.get``/``app.post`` with ``scenario`` typed as the enum (a local type, which the
+        postponed annotations of this module could not name)."""
+        def deco(fn):
+            fn.__annotations__ = {**fn.__annotations__, "scenario": Name}
+            app.add_api_route(path, fn, methods=[method], **kw)
+            return fn
+        return deco
+
+    def scenario_of(name: Any) -> tuple[str, Scenario]:
+        key = str(getattr(name, "value", name))
+        sc = worker.scenarios.get(key)
         if sc is None:
-            raise RequestError(404, "scenario", f"unknown scenario {name!r}; loaded: {', '.join(worker.scenarios)}")
-        return sc
+            raise RequestError(404, "scenario", f"unknown scenario {key!r}; loaded: {', '.join(worker.scenarios)}")
+        return key, sc
 
     async def answer(name: str, parts: list[Part], n: int) -> np.ndarray:
         if not parts:
@@ -870,18 +905,18 @@ def create_app(worker: OracleWorker) -> FastAPI:
         return _json({"scenarios": [{"name": n, "horizon": sc.horizon, "robots": sc.n_robots, "actors": sc.n_actors,
                                      "faces": len(_faces(worker, n)[0])} for n, sc in worker.scenarios.items()]})
 
-    @app.get("/scenarios/{scenario}", summary="Describe a scenario", responses=_ERRORS)
+    @route("GET", "/scenarios/{scenario}", summary="Describe a scenario", responses=_ERRORS)
     async def describe(scenario: str) -> Response:
         """Grid and height map, blocked cells, faces (name, actor, area), actors, robots and their
         cameras, horizon, start configurations, motion model and the service limits."""
-        scenario_of(scenario)
-        return Response(state["describe"][scenario], media_type="application/json")
+        return Response(state["describe"][scenario_of(scenario)[0]], media_type="application/json")
 
-    @app.post("/scenarios/{scenario}/densities", summary="Per-face densities of a batch of views",
-              responses=_ERRORS)
-    async def densities(scenario: str, body: DensitiesRequest) -> Response:
+    @route("POST", "/scenarios/{scenario}/densities", summary="Per-face densities of a batch of views",
+              responses=_ERRORS, openapi_extra=_body_doc(DensitiesRequest))
+    async def densities(scenario: str, request: Request) -> Response:
         """Answers ``views[g]`` as an ``(n_g, n_faces)`` array and ``queries`` as ``(n, n_faces)``, px/m^2."""
-        sc = scenario_of(scenario)
+        scenario, sc = scenario_of(scenario)
+        body: DensitiesRequest = await _parse(request, DensitiesRequest)
         sizes = [g.n for g in body.views]
         total = sum(sizes) + len(body.queries)
         if total > MAX_QUERIES:
@@ -894,13 +929,14 @@ def create_app(worker: OracleWorker) -> FastAPI:
                       "views": [_encode_array(out[a:b], body.format) for a, b in zip(bounds[:-1], bounds[1:])],
                       "queries": _encode_array(out[bounds[-1]:], body.format)})
 
-    @app.post("/scenarios/{scenario}/view-reward", summary="View reward and marginal gain of a set of views",
-              responses=_ERRORS)
-    async def view_reward(scenario: str, body: ViewRewardRequest) -> Response:
+    @route("POST", "/scenarios/{scenario}/view-reward", summary="View reward and marginal gain of a set of views",
+              responses=_ERRORS, openapi_extra=_body_doc(ViewRewardRequest))
+    async def view_reward(scenario: str, request: Request) -> Response:
         """Coverage ``c[t, f]`` = the sum of the views' densities at step t; ``reward`` = sum over t
         and faces of sqrt(c); with ``prior`` p, ``marginal_gain`` = sum sqrt(p + c) - sqrt(p); each
         view's own gain on top of p (paper eqs. view_reward and sequential)."""
-        sc = scenario_of(scenario)
+        scenario, sc = scenario_of(scenario)
+        body: ViewRewardRequest = await _parse(request, ViewRewardRequest)
         sizes = [g.n for g in body.views]
         total = sum(sizes)
         if total > MAX_QUERIES:
@@ -909,11 +945,12 @@ def create_app(worker: OracleWorker) -> FastAPI:
         if body.prior is None:
             prior = np.zeros((sc.horizon, n_faces))
         else:
-            prior = np.array(body.prior, dtype=np.float64) if body.prior else np.zeros((0, 0))
-            if prior.ndim != 2 or prior.shape != (sc.horizon, n_faces):
-                got = "x".join(map(str, prior.shape)) if prior.ndim == 2 else f"rows of unequal lengths"
+            lengths = {len(row) for row in body.prior}  # one per time step: a short loop
+            if len(body.prior) != sc.horizon or lengths != {n_faces}:
+                got = f"{len(body.prior)} rows of " + "/".join(map(str, sorted(lengths))) + " values"
                 raise RequestError(422, "prior", f"expected {sc.horizon} rows (time steps) of {n_faces} values "
                                                  f"(faces), got {got}")
+            prior = np.array(body.prior, dtype=np.float64)
         parts, arrays = group_parts(sc, body.views)
         d = (await answer(scenario, parts, total)).astype(np.float64)
         steps = np.concatenate([a[:, 3 if a.shape[1] == 4 else 4].astype(np.int64) for a in arrays]) if arrays \
@@ -932,11 +969,13 @@ def create_app(worker: OracleWorker) -> FastAPI:
             "coverage": _encode_array(coverage, body.format),
         })
 
-    @app.post("/scenarios/{scenario}/image", summary="A rendered first-person PNG",
-              responses={200: {"content": {"image/png": {}}}, **_ERRORS}, response_class=Response)
-    async def image(scenario: str, body: ImageRequest) -> Response:
+    @route("POST", "/scenarios/{scenario}/image", summary="A rendered first-person PNG",
+              responses={200: {"content": {"image/png": {}}}, **_ERRORS}, response_class=Response,
+              openapi_extra=_body_doc(ImageRequest))
+    async def image(scenario: str, request: Request) -> Response:
         """Actors coloured per actor, the map shaded by height; for debugging other planners."""
-        sc = scenario_of(scenario)
+        scenario, sc = scenario_of(scenario)
+        body: ImageRequest = await _parse(request, ImageRequest)
         camera = _resolve_camera(sc, body, "")
         if body.state is not None:
             st = np.array([body.state + (body.t,)], dtype=np.int64)
@@ -957,6 +996,21 @@ def create_app(worker: OracleWorker) -> FastAPI:
         png = await asyncio.to_thread(encode_png, rgb)
         return Response(png, media_type="image/png")
 
+    def _openapi() -> dict:
+        if app.openapi_schema is None:
+            from fastapi.openapi.utils import get_openapi
+
+            schema = get_openapi(title=app.title, version=app.version, description=app.description, routes=app.routes)
+            comps = schema.setdefault("components", {}).setdefault("schemas", {})
+            for model in (DensitiesRequest, ViewRewardRequest, ImageRequest):
+                js = model.model_json_schema(ref_template="#/components/schemas/{model}")
+                for name, sub in js.pop("$defs", {}).items():
+                    comps.setdefault(name, sub)
+                comps[model.__name__] = js
+            app.openapi_schema = schema
+        return app.openapi_schema
+
+    app.openapi = _openapi  # type: ignore[method-assign]
     app.add_middleware(_BodyLimit, limit=MAX_BODY_BYTES)
     return app
 
@@ -1013,9 +1067,13 @@ def serve(specs: Sequence[str], host: str = "127.0.0.1", port: int = 8765, log_l
     import uvicorn
 
     scenarios = load_scenarios(specs)
-    worker = OracleWorker(scenarios).start()
+    sock = bind(host, port)  # fail fast on a taken port, before making GL contexts
     try:
-        sock = bind(host, port)
+        worker = OracleWorker(scenarios).start()
+    except BaseException:
+        sock.close()
+        raise
+    try:
         actual = sock.getsockname()[1]
         config = uvicorn.Config(create_app(worker), log_level=log_level, timeout_graceful_shutdown=GRACEFUL_SECONDS,
                                 limit_concurrency=1024, timeout_keep_alive=30, access_log=False)

@@ -10,8 +10,8 @@
 ``round-robin``, ``formation``). ``compat`` names a :class:`Compat` preset: ``"paper"`` (the
 default) implements the paper; ``"authors-code"`` reproduces the authors' code wherever it deviates
 from the paper (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``,
-``"authors-formation"`` and ``"authors-averaging"`` switch on one deviation alone, so the
-reproduction can measure each one's effect.
+``"authors-formation"``, ``"authors-averaging"`` and ``"authors-inside"`` switch on one deviation
+alone, so the reproduction can measure each one's effect.
 """
 
 from __future__ import annotations
@@ -36,16 +36,19 @@ class Compat:
     shared_camera_cache: bool = False  # views cached by state only: the first robot's camera is reused
     formation: bool = False  # plain sum of the first group's densities, only the first group optimised
     averaging: bool = False  # per-robot mean over H + 1 per-step rows, the last one empty
+    inside_views: bool = False  # a camera inside an obstacle sees through the near plane's window
 
 
 #: Named presets of :class:`Compat`.
 COMPAT_PRESETS = {
     "paper": Compat(),
-    "authors-code": Compat(stationary=True, shared_camera_cache=True, formation=True, averaging=True),
+    "authors-code": Compat(stationary=True, shared_camera_cache=True, formation=True, averaging=True,
+                           inside_views=True),
     "authors-stationary": Compat(stationary=True),
     "authors-camera": Compat(shared_camera_cache=True),
     "authors-formation": Compat(formation=True),
     "authors-averaging": Compat(averaging=True),
+    "authors-inside": Compat(inside_views=True),
 }
 #: ``paper``: the paper's method. ``authors-code``: the authors' code, quirks included; the others
 #: switch on one quirk alone.

@@ -10,9 +10,11 @@ every formation robot). The baseline ignores the motion model, the start poses a
 ``compat="authors-code"`` (or ``"authors-formation"``) reproduces the authors' code instead: the
 orientation maximises the plain sum (no square root) of the densities of every face seen by the
 first actor's group, and only that group is optimised (a loop-bound bug); the other groups keep
-orientation 0. (Of the readings of REFERENCE.md tried, summing every face's density, rather than
-only the first actor's faces, came closest to the published Formation column: within 0.6 % on
-four scenarios and 1.1 % on Forest.)
+orientation 0. Its robots, which ignore collisions, may sit inside obstacles; the authors' renderer
+then shows what the near plane's window in the obstacle's faces lets through (``inside_views``),
+where ours says such a camera sees nothing. (Of the readings of REFERENCE.md tried, summing every
+face's density, rather than only the first actor's faces, together with that renderer behaviour
+comes closest to the published Formation column: within 0.6 % in all five scenarios.)
 
 Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``.
 """
@@ -96,14 +98,17 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
     if f is None:
         raise ValueError(f"scenario {scenario.name!r} has no formation section")
     A, O, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
-    authors = compat_flags(compat).formation
+    flags = compat_flags(compat)
+    authors = flags.formation
+    # the formation ignores collisions, so its robots can sit inside obstacles (trees in Forest)
+    inside = "near-clip" if flags.inside_views else "blind"
     camera = f.camera
     chosen = np.zeros((T, A), dtype=np.int64)
     poses = np.empty((T, A * m, 4))
     dens = np.empty((T, A * m, oracle.n_faces), dtype=np.float32)
     for t in range(T):
         cand = formation_poses(scenario, t)  # (A, O, m, 4)
-        d = oracle.densities_at(camera, cand.reshape(-1, 4), t).reshape(A, O, m, -1)  # (A, O, m, F)
+        d = oracle.densities_at(camera, cand.reshape(-1, 4), t, inside=inside).reshape(A, O, m, -1)  # (A, O, m, F)
         group = d.astype(np.float64).sum(axis=2)  # (A, O, F)
         if authors:
             plain = group[0].sum(axis=1)  # (O,) plain sum of the first group's densities

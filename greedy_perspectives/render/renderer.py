@@ -307,16 +307,21 @@ class Renderer:
         return poses
 
     @_current
-    def counts(self, camera: Camera, poses: np.ndarray, t: int, reference: bool = False) -> np.ndarray:
+    def counts(self, camera: Camera, poses: np.ndarray, t: int, reference: bool = False,
+               inside: str = "blind") -> np.ndarray:
         """``(n, n_faces) int64`` pixels of each face at render resolution, for poses ``(n, 4)`` at step ``t``.
 
-        ``reference=True`` uses the plain full-frame path (same answer, much slower).
+        ``reference=True`` uses the plain full-frame path (same answer, much slower). ``inside``:
+        ``blind`` (default): a camera inside an obstacle sees nothing, answered without drawing;
+        ``near-clip``: it sees what a plain render shows, where the near plane cuts a window into
+        the obstacle's faces (the authors' renderer).
         """
+        if inside not in ("blind", "near-clip"):
+            raise ValueError(f"inside must be 'blind' or 'near-clip', got {inside!r}")
         poses = self._check(poses, t)
         out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
-        # a camera inside an obstacle sees nothing (the near plane would otherwise open a window
-        # in the faces around it); both paths answer zeros without drawing
-        live = np.flatnonzero(~self.inside_obstacle(poses))
+        blind = self.inside_obstacle(poses) if inside == "blind" else np.zeros(len(poses), dtype=bool)
+        live = np.flatnonzero(~blind)
         if not len(live):
             return out
         mvp = mvp_matrices(camera, poses[live])

@@ -1,0 +1,528 @@
+"""The reward-oracle service over real HTTP (uvicorn on 127.0.0.1, a free port), real GL, no mocks.
+
+A module-wide server runs in a thread (its worker thread owns the GL contexts); the reference is an
+in-process oracle in the test thread. SIGTERM is tested on a ``greedy-perspectives serve``
+subprocess, the example planner and curl.sh as subprocesses against the module's server.
+"""
+
+from __future__ import annotations
+
+import http.client
+import json
+import math
+import os
+import re
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import schemathesis
+import uvicorn
+from hypothesis import HealthCheck, given, settings
+from schemathesis.checks import not_a_server_error
+
+from greedy_perspectives import service
+from greedy_perspectives.client import OracleClient, PoseViews, ServiceError, StateViews, decode_png
+from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.scenario import Camera
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory):
+    """``split`` and ``corridor`` served from a thread on a free port, with a fresh cache."""
+    cache = tmp_path_factory.mktemp("service-cache")
+    scenarios = service.load_scenarios(["split", "corridor"])
+    worker = service.OracleWorker(scenarios, cache_dir=cache)
+    sock = service.bind("127.0.0.1", 0)
+    port = sock.getsockname()[1]
+    srv = uvicorn.Server(uvicorn.Config(service.create_app(worker), log_level="warning"))
+    thread = threading.Thread(target=srv.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    url = f"http://127.0.0.1:{port}"
+    client = OracleClient(url, "split")
+    deadline = time.monotonic() + 60
+    while True:
+        try:
+            if client.health()["status"] == "ok":
+                break
+        except ServiceError:
+            pass
+        assert time.monotonic() < deadline, "the test server did not start"
+        time.sleep(0.05)
+    yield SimpleNamespace(url=url, port=port, worker=worker, scenarios=scenarios, client=client)
+    srv.should_exit = True
+    thread.join(30)
+    assert not worker.alive
+
+
+@pytest.fixture(scope="module")
+def reference(server):
+    """In-process oracles (memory only) on the same scenarios, in the test thread."""
+    oracles = {name: RewardOracle(sc, cache_dir=False, quiet=True) for name, sc in server.scenarios.items()}
+    yield oracles
+    for o in oracles.values():
+        o.close()
+
+
+def _post(port: int, path: str, body: bytes | str | dict) -> tuple[int, dict]:
+    data = json.dumps(body).encode() if isinstance(body, dict) else (body.encode() if isinstance(body, str) else body)
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=60)
+    try:
+        conn.request("POST", path, body=data, headers={"Content-Type": "application/json"})
+        resp = conn.getresponse()
+        return resp.status, json.loads(resp.read() or b"null")
+    finally:
+        conn.close()
+
+
+def _states(sc, n: int, seed: int) -> np.ndarray:
+    """Random states, plus every robot's start state at every step (views that see the actors)."""
+    rng = np.random.default_rng(seed)
+    nx, ny = sc.world.shape
+    rand = np.stack([rng.integers(0, nx, n), rng.integers(0, ny, n), rng.integers(0, sc.motion.headings, n),
+                     rng.integers(0, sc.horizon, n)], axis=1)
+    st = sc.start_states(0)
+    starts = np.array([[*s, t] for t in range(sc.horizon) for s in st])
+    return np.concatenate([starts, rand]).astype(np.int64)
+
+
+def _poses_near_actors(sc, n: int, seed: int) -> np.ndarray:
+    """Rows ``x, y, z, yaw, t``: poses 3-8 m from actor 0, looking roughly at it."""
+    rng = np.random.default_rng(seed)
+    t = rng.integers(0, sc.horizon, n)
+    a = sc.actors[0].trajectory[t, :2]
+    ang = rng.uniform(-math.pi, math.pi, n)
+    r = rng.uniform(3, 8, n)
+    nx, ny = sc.world.shape
+    x = np.clip(a[:, 0] + r * np.cos(ang), 0, nx * sc.world.grid_size)
+    y = np.clip(a[:, 1] + r * np.sin(ang), 0, ny * sc.world.grid_size)
+    yaw = np.arctan2(-(a[:, 0] - x), a[:, 1] - y) + rng.normal(0, 0.2, n)  # a camera at yaw 0 looks along +y
+    return np.stack([x, y, rng.uniform(4, 7, n), yaw, t], axis=1)
+
+
+def _local_poses(oracle: RewardOracle, camera, rows: np.ndarray) -> np.ndarray:
+    out = np.empty((len(rows), oracle.n_faces), dtype=np.float32)
+    t = rows[:, 4].astype(np.int64)
+    for tt in np.unique(t):
+        out[t == tt] = oracle.densities_at(camera, rows[t == tt, :4], int(tt))
+    return out
+
+
+def _bits(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float32).view(np.uint32)
+
+
+# ----------------------------------------------------------------------------------------------
+# answers equal the in-process oracle's
+# ----------------------------------------------------------------------------------------------
+
+
+def test_health_reports_ready_worker_and_every_loaded_scenario(server):
+    h = server.client.health()
+    assert h["status"] == "ok" and h["scenarios"] == ["split", "corridor"]
+    assert h["worker"]["alive"] and set(h["worker"]["oracles"]) == {"split", "corridor"}
+    assert server.client.scenarios() == ["split", "corridor"]
+
+
+def test_describe_gives_faces_with_actor_and_area_robots_cameras_horizon_grid_and_blocked_cells(server, reference):
+    for name, sc in server.scenarios.items():
+        d = server.client.describe(name)
+        geo = reference[name].geometry
+        assert d["horizon"] == sc.horizon and d["n_faces"] == geo.n_faces
+        assert [f["name"] for f in d["faces"]] == list(geo.face_names)
+        np.testing.assert_array_equal(server.client.face_areas(name), geo.face_areas)
+        np.testing.assert_array_equal(server.client.face_actor(name), geo.face_actor)
+        assert (d["grid"]["nx"], d["grid"]["ny"]) == sc.world.shape
+        assert sorted(map(tuple, d["blocked_cells"])) == sorted(map(tuple, np.argwhere(sc.world.blocked).tolist()))
+        assert [r["camera"]["tilt"] for r in d["robots"]] == [r.camera.tilt for r in sc.robots]
+        np.testing.assert_array_equal(np.array(d["start_states"][0]), sc.start_states(0))
+        assert d["limits"]["max_queries_per_request"] == service.MAX_QUERIES
+
+
+@pytest.mark.parametrize("fmt", ["json", "base64"])
+def test_discrete_densities_over_http_are_bit_equal_to_the_in_process_oracle(server, reference, fmt):
+    client = OracleClient(server.url, "split", format=fmt)
+    sc = server.scenarios["split"]
+    for robot in range(sc.n_robots):
+        states = _states(sc, 200, seed=robot)
+        ref = reference["split"].densities(robot, states)
+        got = client.densities(robot, states)
+        assert got.dtype == np.float32 and got.shape == ref.shape
+        assert np.array_equal(_bits(got), _bits(ref))
+        assert ref.sum() > 0  # some of them see the actors
+    # a second scenario on the same server, with its own faces
+    sc = server.scenarios["corridor"]
+    states = _states(sc, 50, seed=9)
+    assert np.array_equal(_bits(client.densities(1, states, scenario="corridor")),
+                          _bits(reference["corridor"].densities(1, states)))
+
+
+@pytest.mark.parametrize("fmt", ["json", "base64"])
+def test_continuous_densities_over_http_are_bit_equal_for_robot_and_inline_cameras(server, reference, fmt):
+    client = OracleClient(server.url, "split", format=fmt)
+    sc = server.scenarios["split"]
+    rows = _poses_near_actors(sc, 120, seed=3)
+    inline = Camera(focal=2000.0, width=4000, height=3000, tilt=1.3, render_scale=0.1)
+    for camera in (0, 1, inline):
+        ref = _local_poses(reference["split"], camera, rows)
+        assert ref.sum() > 0
+        got = client.densities_at(camera, rows)
+        assert np.array_equal(_bits(got), _bits(ref))
+    # the oracle's own signature: (n, 4) poses at one step t
+    sel = rows[:, 4] == rows[0, 4]
+    got = client.densities_at(1, rows[sel, :4], int(rows[0, 4]))
+    assert np.array_equal(_bits(got), _bits(reference["split"].densities_at(1, rows[sel, :4], int(rows[0, 4]))))
+
+
+def test_query_objects_mixing_discrete_and_continuous_views_answer_in_request_order(server, reference):
+    sc = server.scenarios["split"]
+    states = _states(sc, 5, seed=4)[:8]
+    rows = _poses_near_actors(sc, 6, seed=5)
+    queries, expected = [], []
+    for k in range(max(len(states), len(rows))):
+        if k < len(states):
+            x, y, h, t = (int(v) for v in states[k])
+            queries.append({"robot": k % sc.n_robots, "x": x, "y": y, "heading": h, "t": t})
+            expected.append(reference["split"].densities(k % sc.n_robots, states[k:k + 1])[0])
+        if k < len(rows):
+            x, y, z, yaw, t = rows[k]
+            queries.append({"camera": 2, "x": x, "y": y, "z": z, "yaw": yaw, "t": int(t)})
+            expected.append(reference["split"].densities_at(2, rows[k:k + 1, :4], int(t))[0])
+    views, got = server.client.query([StateViews(states, robot=3)], queries)
+    assert np.array_equal(_bits(views[0]), _bits(reference["split"].densities(3, states)))
+    assert np.array_equal(_bits(got), _bits(np.array(expected)))
+
+
+def test_view_reward_and_marginal_gain_follow_the_paper_equations_on_the_oracle_densities(server, reference):
+    sc = server.scenarios["split"]
+    oracle = reference["split"]
+    t0 = 4
+    team = sc.start_states(0)  # several robots at one time step
+    team_states = [np.array([[*team[r], t0]]) for r in range(sc.n_robots)]
+    rows = _poses_near_actors(sc, 10, seed=6)  # a whole trajectory of poses (steps may repeat)
+    views = [StateViews(s, robot=r) for r, s in enumerate(team_states)] + [PoseViews(rows, camera=1)]
+    prior = np.random.default_rng(0).uniform(0, 5e4, (sc.horizon, oracle.n_faces))
+    prior[:, ::3] = 0.0
+
+    d_team = np.stack([oracle.densities(r, s)[0] for r, s in enumerate(team_states)])
+    d_traj = _local_poses(oracle, 1, rows)
+    coverage = np.zeros((sc.horizon, oracle.n_faces))
+    coverage[t0] += d_team.astype(np.float64).sum(axis=0)
+    np.add.at(coverage, rows[:, 4].astype(int), d_traj.astype(np.float64))
+
+    alone = server.client.view_reward(views[:sc.n_robots])
+    assert alone.reward == pytest.approx(oracle.view_reward(d_team), rel=1e-12)  # eq. view_reward
+    assert alone.marginal_gain == pytest.approx(alone.reward, rel=1e-12)  # no prior: the gain is the reward
+
+    res = server.client.view_reward(views, prior)
+    np.testing.assert_allclose(res.coverage, coverage, rtol=1e-6)
+    np.testing.assert_allclose(res.step_rewards, np.sqrt(coverage).sum(axis=1), rtol=1e-12)
+    assert res.reward == pytest.approx(np.sqrt(coverage).sum(), rel=1e-12)
+    assert res.marginal_gain == pytest.approx((np.sqrt(prior + coverage) - np.sqrt(prior)).sum(), rel=1e-12)
+    gains = server.client.marginal_gain(views, prior)
+    t_all = np.concatenate([[t0] * sc.n_robots, rows[:, 4].astype(int)])
+    d_all = np.concatenate([d_team, d_traj])
+    expected = np.array([oracle.marginal_gain(d_all[i:i + 1], prior[t_all[i]])[0] for i in range(len(d_all))])
+    np.testing.assert_allclose(gains, expected, rtol=1e-12)  # eq. sequential, per view
+
+
+def test_image_is_the_png_of_the_in_process_renderers_first_person_view(server, reference):
+    sc = server.scenarios["split"]
+    state = sc.start_states(0)[0]
+    got = server.client.image(0, 3, state=state)
+    from greedy_perspectives.camera import state_poses
+
+    pose = state_poses(sc.world, sc.motion.headings, state[None])[0]
+    ref = reference["split"].renderer.image(sc.robots[0].camera, pose, 3)
+    assert got.shape == (300, 400, 3) and np.array_equal(got, ref)
+    half = server.client.image(1, 0, pose=[15.5, 1.5, 5.0, 0.3], scale=0.5)
+    assert half.shape == (150, 200, 3)
+    png = server.client.image_png(0, 3, state=state)
+    assert png.startswith(b"\x89PNG") and np.array_equal(decode_png(png), got)
+
+
+# ----------------------------------------------------------------------------------------------
+# concurrency and coalescing
+# ----------------------------------------------------------------------------------------------
+
+
+def test_six_concurrent_clients_times_ten_requests_all_get_correct_answers_and_none_is_lost(server, reference):
+    sc = server.scenarios["split"]
+    plans = []
+    for k in range(6):
+        rng = np.random.default_rng(100 + k)
+        states = [_states(sc, 40, seed=1000 * k + i)[rng.permutation(40 + 4 * sc.horizon)[:64]] for i in range(10)]
+        plans.append([(i % sc.n_robots, s) for i, s in enumerate(states)])
+    expected = [[reference["split"].densities(r, s) for r, s in plan] for plan in plans]
+    before = server.client.health()["worker"]
+    results: list[list] = [[None] * 10 for _ in range(6)]
+    errors: list[BaseException] = []
+
+    def run(k: int) -> None:
+        client = OracleClient(server.url, "split", timeout=60)
+        try:
+            for i, (robot, states) in enumerate(plans[k]):
+                results[k][i] = client.densities(robot, states)
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+        finally:
+            client.close()
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(6)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(60)
+    assert not errors and not any(th.is_alive() for th in threads)
+    for k in range(6):
+        for i in range(10):
+            assert np.array_equal(_bits(results[k][i]), _bits(expected[k][i]))
+    after = server.client.health()["worker"]
+    assert after["jobs"] - before["jobs"] == 60 and after["failed_jobs"] == before["failed_jobs"]
+
+
+def test_jobs_queued_while_the_worker_is_busy_run_as_one_batch_with_merged_oracle_calls(server, reference):
+    worker = server.worker
+    sc = server.scenarios["split"]
+    cold = Camera(focal=2500.0, width=4000, height=3000, tilt=1.37, render_scale=0.1)  # never seen: renders
+    big = _states(sc, 1500, seed=77)
+    rows = _poses_near_actors(sc, 20, seed=8)
+    rows[:, 4] = 5  # one step, one camera: the five small jobs merge into one oracle call
+    s0 = worker.stats.as_dict()
+    slow = worker.densities("split", service.group_parts(sc, [service.ViewGroup(camera=cold.__dict__,
+                                                                                  states=big.tolist())])[0], len(big))
+    pose_rows = [[*r[:4], int(r[4])] for r in rows.tolist()]
+    small = [worker.densities("split", service.group_parts(sc, [service.ViewGroup(robot=1, poses=pose_rows[4 * i:4 * i + 4])])[0], 4)
+             for i in range(5)]
+    assert np.array_equal(_bits(slow.result(60)), _bits(reference["split"].densities(cold, big)))
+    for i, f in enumerate(small):
+        assert np.array_equal(_bits(f.result(60)), _bits(_local_poses(reference["split"], 1, rows[4 * i:4 * i + 4])))
+    s1 = worker.stats.as_dict()
+    # the slow job, and the five queued behind it together (or all six at once if the worker woke late)
+    assert s1["batches"] - s0["batches"] in (1, 2)
+    assert s1["max_batch_jobs"] >= 5
+    assert s1["oracle_calls"] - s0["oracle_calls"] == 2
+
+
+def test_a_full_queue_refuses_new_jobs_with_503_instead_of_growing(server):
+    sc = server.scenarios["split"]
+    idle = service.OracleWorker({"split": sc}, max_pending=10)  # never started: jobs stay queued
+    parts = service.group_parts(sc, [service.ViewGroup(robot=0, states=[[1, 1, 0, 0]] * 8)])[0]
+    idle.densities("split", parts, 8)
+    with pytest.raises(service.ServiceBusy) as info:
+        idle.densities("split", parts, 8)
+    assert info.value.status == 503 and "queued" in info.value.message
+    idle.stop()
+    with pytest.raises(service.ServiceBusy, match="shutting down"):
+        idle.densities("split", parts, 8)
+
+
+# ----------------------------------------------------------------------------------------------
+# bad input
+# ----------------------------------------------------------------------------------------------
+
+D = "/scenarios/split/densities"
+R = "/scenarios/split/view-reward"
+I = "/scenarios/split/image"
+_OK_ROW = "[15, 1, 0, 0]"
+BAD = [
+    # (id, path, body, status, field)
+    ("malformed-json", D, '{"views": [', 400, "body"),
+    ("empty-body", D, "", 400, "body"),
+    ("not-an-object", D, "[1, 2]", 422, "body"),
+    ("robot-is-a-string", D, '{"views": [{"robot": "0", "states": [[1, 2, 3, 4]]}]}', 422, "views[0].robot"),
+    ("robot-is-a-bool", D, '{"views": [{"robot": true, "states": [[1, 2, 3, 4]]}]}', 422, "views[0].robot"),
+    ("state-entry-is-a-string", D, '{"views": [{"robot": 0, "states": [[1, 2, "3", 4]]}]}', 422, "views[0].states[0][2]"),
+    ("state-entry-is-a-float", D, '{"views": [{"robot": 0, "states": [[1, 2, 3.5, 4]]}]}', 422, "views[0].states[0][2]"),
+    ("state-row-too-short", D, '{"views": [{"robot": 0, "states": [[1, 2, 3]]}]}', 422, "views[0].states[0][3]"),
+    ("nan-literal", D, '{"views": [{"robot": 0, "poses": [[NaN, 2, 5, 0, 0]]}]}', 422, "views[0].poses[0][0]"),
+    ("infinity-literal", D, '{"views": [{"robot": 0, "poses": [[1, Infinity, 5, 0, 0]]}]}', 422, "views[0].poses[0][1]"),
+    ("minus-infinity", D, '{"queries": [{"robot": 0, "x": 1, "y": 2, "z": -Infinity, "yaw": 0, "t": 0}]}', 422,
+     "queries[0].z"),
+    ("overflow-to-inf", D, '{"views": [{"robot": 0, "poses": [[1, 2, 5, 1e400, 0]]}]}', 422, "views[0].poses[0][3]"),
+    ("huge-integer", D, '{"views": [{"robot": 1099511627776, "states": [[1, 2, 3, 4]]}]}', 422, "views[0].robot"),
+    ("unknown-scenario", "/scenarios/nosuch/densities", '{"views": []}', 404, "scenario"),
+    ("unknown-robot", D, '{"views": [{"robot": 4, "states": [' + _OK_ROW + ']}]}', 422, "views[0].robot"),
+    ("unknown-robot-camera", D, '{"views": [{"camera": -1, "poses": [[1, 2, 5, 0, 0]]}]}', 422, "views[0].camera"),
+    ("unknown-robot-in-query", D, '{"queries": [{"robot": 7, "x": 1, "y": 2, "heading": 0, "t": 0}]}', 422,
+     "queries[0].robot"),
+    ("t-out-of-range", D, '{"views": [{"robot": 0, "states": [[1, 2, 3, 15]]}]}', 422, "views[0].states[0][3]"),
+    ("t-negative-pose", D, '{"views": [{"robot": 0, "poses": [[1, 2, 5, 0, -1]]}]}', 422, "views[0].poses[0][4]"),
+    ("t-out-of-range-query", D, '{"queries": [{"robot": 0, "x": 1, "y": 2, "z": 5, "yaw": 0, "t": 99}]}', 422,
+     "queries[0].t"),
+    ("state-off-the-map", D, '{"views": [{"robot": 0, "states": [' + _OK_ROW + ', [30, 2, 3, 4]]}]}', 422,
+     "views[0].states[1][0]"),
+    ("state-negative-y", D, '{"views": [{"robot": 0, "states": [[1, -1, 3, 4]]}]}', 422, "views[0].states[0][1]"),
+    ("heading-out-of-range", D, '{"views": [{"robot": 0, "states": [[1, 1, 8, 4]]}]}', 422, "views[0].states[0][2]"),
+    ("pose-off-the-map", D, '{"views": [{"robot": 0, "poses": [[-0.5, 2, 5, 0, 0]]}]}', 422, "views[0].poses[0][0]"),
+    ("pose-too-high", D, '{"views": [{"robot": 0, "poses": [[1, 2, 5000, 0, 0]]}]}', 422, "views[0].poses[0][2]"),
+    ("robot-and-camera", D, '{"views": [{"robot": 0, "camera": 1, "states": [' + _OK_ROW + ']}]}', 422, "views[0]"),
+    ("neither-states-nor-poses", D, '{"views": [{"robot": 0}]}', 422, "views[0]"),
+    ("unknown-key", D, '{"views": [{"robot": 0, "states": [], "colour": 1}]}', 422, "views[0].colour"),
+    ("inline-camera-bad-scale", D, '{"views": [{"camera": {"focal": 2500, "width": 4000, "height": 3000, "tilt": 1.4, '
+     '"render_scale": 0}, "poses": [[1, 2, 5, 0, 0]]}]}', 422, "views[0].camera.render_scale"),
+    ("inline-camera-missing-focal", D, '{"views": [{"camera": {"width": 4000, "height": 3000, "tilt": 1.4}, '
+     '"poses": [[1, 2, 5, 0, 0]]}]}', 422, "views[0].camera.focal"),
+    ("inline-camera-too-large", D, '{"views": [{"camera": {"focal": 2500, "width": 40000, "height": 3000, "tilt": 1.4}, '
+     '"poses": [[1, 2, 5, 0, 0]]}]}', 422, "views[0].camera"),
+    ("inline-camera-far-before-near", D, '{"views": [{"camera": {"focal": 2500, "width": 400, "height": 300, '
+     '"tilt": 1.4, "near": 5, "far": 1}, "poses": [[1, 2, 5, 0, 0]]}]}', 422, "views[0].camera"),
+    ("bad-format", D, '{"views": [], "format": "xml"}', 422, "format"),
+    ("one-group-over-the-limit", D, json.dumps({"views": [{"robot": 0, "states": [[1, 1, 0, 0]] * 4097}]}), 413,
+     "views[0].states"),
+    ("groups-over-the-limit", D, json.dumps({"views": [{"robot": 0, "states": [[1, 1, 0, 0]] * 2100}] * 2}), 413, "views"),
+    ("body-over-the-limit", D, '{"views": [], "pad": "' + "x" * (service.MAX_BODY_BYTES + 10) + '"}', 413, "body"),
+    ("reward-over-the-limit", R, json.dumps({"views": [{"robot": 0, "states": [[1, 1, 0, 0]] * 3000}] * 2}), 413,
+     "views"),
+    ("prior-wrong-shape", R, '{"views": [{"robot": 0, "states": [' + _OK_ROW + ']}], "prior": [[1, 2]]}', 422, "prior"),
+    ("prior-negative", R, json.dumps({"views": [], "prior": [[-1.0] + [0.0] * 23] * 15}), 422, "prior[0][0]"),
+    ("prior-nan", R, '{"views": [], "prior": [[NaN]]}', 422, "prior[0][0]"),
+    ("image-missing-t", I, '{"robot": 0, "state": [15, 1, 0]}', 422, "t"),
+    ("image-state-and-pose", I, '{"robot": 0, "state": [15, 1, 0], "pose": [1, 2, 5, 0], "t": 0}', 422, "body"),
+    ("image-too-large", I, '{"robot": 0, "state": [15, 1, 0], "t": 0, "scale": 8}', 422, "scale"),
+    ("image-off-the-map", I, '{"robot": 0, "state": [15, 31, 0], "t": 0}', 422, "state[1]"),
+    ("image-t-out-of-range", I, '{"robot": 0, "pose": [1, 2, 5, 0], "t": 15}', 422, "t"),
+]
+
+
+@pytest.mark.parametrize("path,body,status,field", [b[1:] for b in BAD], ids=[b[0] for b in BAD])
+def test_bad_input_gets_its_documented_status_and_a_message_naming_the_field(server, path, body, status, field):
+    got_status, err = _post(server.port, path, body)
+    assert (got_status, err["status"], err["field"]) == (status, status, field), err
+    assert err["message"].startswith(field) and len(err["message"].splitlines()) == 1
+
+
+def test_after_every_bad_input_the_server_still_answers_correctly(server, reference):
+    for _, path, body, _, _ in BAD:
+        _post(server.port, path, body)
+    h = server.client.health()
+    assert h["status"] == "ok" and h["worker"]["alive"]
+    states = _states(server.scenarios["split"], 30, seed=21)
+    assert np.array_equal(_bits(server.client.densities(2, states)), _bits(reference["split"].densities(2, states)))
+
+
+def test_client_raises_an_error_carrying_the_http_status_field_and_message(server):
+    with pytest.raises(ServiceError) as info:
+        server.client.densities(9, np.array([[1, 1, 0, 0]]))
+    assert info.value.status == 422 and info.value.field == "views[0].robot"
+    assert "unknown robot 9" in info.value.message and "HTTP 422" in str(info.value)
+    with pytest.raises(ServiceError) as info:
+        OracleClient(server.url, "nosuch").describe()
+    assert info.value.status == 404 and info.value.field == "scenario"
+
+
+# ----------------------------------------------------------------------------------------------
+# fuzzing the OpenAPI schema
+# ----------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def openapi_schema(server):
+    return schemathesis.openapi.from_url(f"{server.url}/openapi.json")
+
+
+OPERATIONS = [("GET", "/health"), ("GET", "/scenarios"), ("GET", "/scenarios/{scenario}"),
+              ("POST", "/scenarios/{scenario}/densities"), ("POST", "/scenarios/{scenario}/view-reward"),
+              ("POST", "/scenarios/{scenario}/image")]
+
+
+def test_the_openapi_schema_lists_every_endpoint(openapi_schema):
+    listed = {(r.ok().method.upper(), r.ok().path) for r in openapi_schema.get_all_operations()}
+    assert listed == set(OPERATIONS)
+
+
+@pytest.mark.parametrize("method,path", OPERATIONS, ids=[f"{m} {p}" for m, p in OPERATIONS])
+def test_fuzzing_every_endpoint_of_the_openapi_schema_finds_no_server_error(openapi_schema, method, path):
+    # (schemathesis' own pytest plugin does not run on this pytest: drive its strategies with hypothesis)
+    operation = openapi_schema[path][method]
+
+    @given(case=operation.as_strategy())
+    @settings(max_examples=25, deadline=None, derandomize=True, database=None,
+              suppress_health_check=list(HealthCheck))
+    def fuzz(case) -> None:
+        case.call_and_validate(checks=[not_a_server_error], timeout=60)
+
+    fuzz()
+
+
+# ----------------------------------------------------------------------------------------------
+# shutdown, command line, examples
+# ----------------------------------------------------------------------------------------------
+
+
+def _serve(tmp_path, *args: str) -> tuple[subprocess.Popen, str]:
+    proc = subprocess.Popen([sys.executable, "-m", "greedy_perspectives", "--cache-dir", str(tmp_path / "cache"),
+                             "serve", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = proc.stdout.readline()
+    m = re.search(r"http://127\.0\.0\.1:(\d+) ", line)
+    assert m, (line, proc.stderr.read() if proc.poll() is not None else "")
+    return proc, f"http://127.0.0.1:{m.group(1)}"
+
+
+def test_sigterm_while_a_batch_is_in_flight_completes_it_with_200_and_exits_0(tmp_path, reference):
+    proc, url = _serve(tmp_path, "split", "--port", "0")
+    try:
+        sc = reference["split"].scenario
+        rng = np.random.default_rng(42)
+        n = 4096  # cold: rendering takes a few tenths of a second
+        states = np.stack([rng.integers(0, 30, n), rng.integers(0, 30, n), rng.integers(0, 8, n),
+                           rng.integers(0, sc.horizon, n)], axis=1)
+        out: dict = {}
+
+        def request() -> None:
+            try:
+                out["d"] = OracleClient(url, "split").densities(1, states)
+            except BaseException as exc:  # reported below
+                out["error"] = exc
+
+        th = threading.Thread(target=request)
+        th.start()
+        watch = OracleClient(url, "split")
+        deadline = time.monotonic() + 30
+        while watch.health()["worker"]["busy_jobs"] == 0 and th.is_alive():
+            assert time.monotonic() < deadline
+            time.sleep(0.005)
+        assert th.is_alive(), "the batch finished before SIGTERM could be sent; make it larger"
+        proc.send_signal(signal.SIGTERM)
+        th.join(60)
+        assert "error" not in out, out.get("error")
+        assert np.array_equal(_bits(out["d"]), _bits(reference["split"].densities(1, states)))  # 200, right answer
+        assert proc.wait(60) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+
+
+def test_serve_rejects_an_unknown_scenario_and_a_taken_port_with_one_line_and_exit_code_2(tmp_path, server):
+    for args, needle in ((["nosuch"], "no such file or shipped scenario"),
+                         (["split", "--port", str(server.port)], "cannot listen on 127.0.0.1")):
+        r = subprocess.run([sys.executable, "-m", "greedy_perspectives", "serve", *args], capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_the_example_planner_improves_on_its_starting_plan_through_the_client_only(server):
+    r = subprocess.run([sys.executable, str(ROOT / "examples" / "sampling_planner.py"), "--url", server.url,
+                        "--scenario", "split", "--samples", "12", "--iterations", "5", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    res = json.loads(r.stdout)
+    assert res["after"] >= res["after_greedy"] > res["before"] > 0
+    assert len(res["plan"]) == server.scenarios["split"].horizon
+
+
+def test_the_curl_examples_run_against_the_server(server, tmp_path):
+    env = dict(os.environ, TMPDIR=str(tmp_path))
+    r = subprocess.run(["bash", str(ROOT / "examples" / "curl.sh"), server.url, "split"], capture_output=True,
+                       text=True, timeout=120, env=env)
+    assert r.returncode == 0, r.stderr
+    assert '"status":"ok"' in r.stdout and "(HTTP 422)" in r.stdout and "views[0].states[0][3]" in r.stdout
