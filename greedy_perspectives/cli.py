@@ -415,7 +415,7 @@ _SWEEP_OPTIONS = [
     click.option("--workers", type=int, default=None, help="Worker processes (default: all cores)."),
     click.option("--force", is_flag=True, help="Recompute runs that are already done."),
     click.option("--executor", type=click.Choice(["local", "ray"]), default="local", show_default=True,
-                 help="local worker processes, or Ray tasks (pip install 'greedy-perspectives[ray]')."),
+                 help="local worker processes, or Ray actors (pip install 'greedy-perspectives[ray]')."),
     click.option("--address", default=None, help="Ray cluster address (with --executor ray; default: a local Ray)."),
 ]
 

@@ -322,20 +322,36 @@ def sweep(tasks: list[Task], out: str | Path, workers: int | None = None, force:
             _WORKER.close()
     elif executor == "local":
         import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor, as_completed
+        from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
         from concurrent.futures.process import BrokenProcessPool
 
         ctx = mp.get_context("spawn")  # no GL state is ever inherited from the parent
+        queue = _ScenarioQueue(todo)
         with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
                                  initargs=(backend,)) as pool:
-            futures = {pool.submit(_run_in_worker, t, str(folder)): t for t in todo}
-            for fut in as_completed(futures):
-                try:
-                    stem, error, _ = fut.result()
-                except BrokenProcessPool as exc:
-                    t = futures[fut]
-                    stem, error = t.stem(load_name(t.scenario)), f"worker process died: {exc}"
-                record(stem, error)
+            # Keep exactly one run in flight per worker, and when a run ends hand the freed worker
+            # the next run of the same scenario: each worker then stays on one scenario while it
+            # has runs left and two workers rarely render the same views.
+            futures = {}
+            for _ in range(workers):
+                t = queue.take(None)
+                if t is not None:
+                    futures[pool.submit(_run_in_worker, t, str(folder))] = t
+            while futures:
+                done, _ = wait(futures, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    t = futures.pop(fut)
+                    try:
+                        stem, error, _ = fut.result()
+                    except BrokenProcessPool as exc:
+                        stem, error = t.stem(load_name(t.scenario)), f"worker process died: {exc}"
+                    record(stem, error)
+                    nxt = queue.take(t.scenario)
+                    if nxt is not None:
+                        try:
+                            futures[pool.submit(_run_in_worker, nxt, str(folder))] = nxt
+                        except BrokenProcessPool as exc:
+                            record(nxt.stem(load_name(nxt.scenario)), f"worker process died: {exc}")
     else:
         from .distributed import run_distributed
 
@@ -355,7 +371,9 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
     - ``main``: sequential and sequential without inter-robot constraints on all 10 starts, and the
       formation, each in ``paper`` mode (our headline) and ``authors-code`` mode (their numbers);
     - ``quirks``: the sequential planner with one of the authors' deviations switched on alone
-      (stationary rule, state-keyed camera cache), to measure each one's effect;
+      (stationary rule, state-keyed camera cache), and the formation with one of its two (the
+      first-group plain-sum criterion, the renderer's view from inside an obstacle), to measure
+      each one's effect;
     - ``round-robin``: 5 rounds on Split and Corridor (an extra row);
     - ``scaling``: Large with its first 1..18 robots, sequential, every run with a fresh in-memory
       cache so its time includes its rendering (paper Fig. "scale").
@@ -363,6 +381,7 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
     names = [n for n in PAPER_SCENARIOS if only is None or n in only]
     tasks = make_tasks(names, ["sequential", "nocol", "formation"], starts, ("paper", "authors-code"), "main")
     tasks += make_tasks(names, ["sequential"], starts, ("authors-stationary", "authors-camera"), "quirks")
+    tasks += make_tasks(names, ["formation"], starts, ("authors-formation", "authors-inside"), "quirks")
     tasks += make_tasks([n for n in ("split", "corridor") if n in names], ["round-robin"], starts, ("paper",),
                         "round-robin")
     if scaling and "large" in names:
@@ -373,6 +392,30 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
         tasks += [Task("large", "sequential", k, "paper", robots=n, fresh_cache=True, group="scaling")
                   for n in range(1, large.n_robots + 1) for k in ks]
     return tasks
+
+
+class _ScenarioQueue:
+    """Runs waiting, per scenario; :meth:`take` prefers the scenario a worker just worked on, else
+    the scenario with the most runs left that no worker has started (else the most runs left)."""
+
+    def __init__(self, tasks: list[Task]):
+        from collections import OrderedDict, deque
+
+        self.by: OrderedDict[str, deque] = OrderedDict()
+        for t in tasks:
+            self.by.setdefault(t.scenario, deque()).append(t)
+        self.started: set[str] = set()
+
+    def take(self, prefer: str | None) -> Task | None:
+        if prefer is not None and self.by.get(prefer):
+            return self.by[prefer].popleft()
+        left = [(len(q), name) for name, q in self.by.items() if q]
+        if not left:
+            return None
+        fresh = [x for x in left if x[1] not in self.started]
+        _, name = max(fresh or left, key=lambda x: x[0])  # ties: the first scenario in order
+        self.started.add(name)
+        return self.by[name].popleft()
 
 
 def load_name(spec: str) -> str:

@@ -28,7 +28,6 @@ import io
 import json
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,7 @@ import numpy as np
 
 from . import __version__
 from .camera import state_poses
+from .files import write_bytes_atomic
 from .geometry import SceneGeometry
 from .scenario import Camera, Scenario
 
@@ -381,19 +381,7 @@ class RewardOracle:
                              "sha256": hashlib.sha256(payload).hexdigest(), "version": __version__}).encode()
         self._chunk_counter += 1
         name = f"{kind}-{time.time_ns():020d}-{os.getpid()}-{self._chunk_counter}.gpc"
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=".tmp-", suffix=".part")
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(_MAGIC + header + b"\n" + payload)
-                fh.flush()
-                os.fsync(fh.fileno())
-            os.replace(tmp, folder / name)
-        except BaseException:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
-            raise
+        write_bytes_atomic(folder / name, _MAGIC + header + b"\n" + payload)
         return name
 
     # -- memory ---------------------------------------------------------------------------------

@@ -617,6 +617,30 @@ def deviations_table(data: ReportData, rescored: dict[str, list[float] | str] | 
                   "Formation, authors"], rows)
 
 
+def formation_quirks_table(data: ReportData) -> Table:
+    """The formation baseline with each of the authors' two formation deviations alone and together."""
+    rows = []
+    for s in paper.SCENARIOS:
+        base = data.formation(s, "paper")
+        cells = [s.capitalize(), NOT_RUN if base is None else f"{base:.1f}"]
+        for group, compat in (("quirks", "authors-formation"), ("quirks", "authors-inside"), ("main", "authors-code")):
+            rs = data.get(group, s, "formation", compat)
+            v = rs[0]["per_robot_view_reward"] if rs else None
+            if v is None or base is None:
+                cells.append(NOT_RUN)
+            else:
+                cells.append([f"{v:.1f}", f"Δ {v - base:+.1f} ({_pct(v / base - 1)})"])
+        pub = paper.TABLE_II[s].formation
+        v = data.formation(s, "authors-code")
+        cells.append(NOT_RUN if v is None else f"{pub:g} (×{v / pub:.3f})")
+        rows.append(cells)
+    return Table("formation_quirks",
+                 "The formation baseline: the paper's (joint orientations maximising the view reward), each of the "
+                 "authors' two deviations alone, both together (authors-code), and the published value.",
+                 ["Test", "Formation, paper", "first-group plain-sum criterion", "view from inside obstacles",
+                  "authors-code (both)", "published"], rows)
+
+
 def formation_table(data: ReportData) -> Table:
     """The formation baseline per mode: robots flown and counted, reward, and the collisions it ignores."""
     rows = []
@@ -991,6 +1015,18 @@ def _deviation_text(data: ReportData, scenarios: dict) -> list[str]:
              "code; converted to a distance per step they would not allow a single grid cell of motion "
              "(REFERENCE.md). The code, and both our modes, use the 9 neighbouring cells and ±1 heading step: " +
              ", ".join(acts) + ". Not isolated: no run toggles it (the robots could not move).")
+    inside = []
+    for s in paper.SCENARIOS:
+        rs = data.get("quirks", s, "formation", "authors-inside")
+        base = data.formation(s, "paper")
+        if rs and base is not None:
+            inside.append(f"{s.capitalize()} {_pct(rs[0]['per_robot_view_reward'] / base - 1)}")
+    L.append("6. **Cameras inside obstacles.** The formation ignores collisions, so some of its cameras sit inside "
+             "obstacles (the environment collisions in the formation table). A plain OpenGL render, like the "
+             "authors', then shows what the near plane's window in the obstacle's faces lets through; ours says "
+             "such a camera sees nothing (both paths, `inside=\"blind\"`), and authors-code mode switches to the "
+             "authors' behaviour (`inside=\"near-clip\"`). Effect on the paper-mode formation: " +
+             (", ".join(inside) if inside else NOT_RUN) + " (table below, column *view from inside obstacles*).")
     return L
 
 
@@ -1037,7 +1073,8 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
         t2 = {m: table_ii(data, m) for m in MODES}
         cl = claims(data, traj)
         tables = [coverage_table(data), t1, t2["authors-code"][0], t2["paper"][0], claims_table(cl),
-                  deviations_table(data, rescored), formation_table(data), timing_table(data), scaling_table(data)]
+                  deviations_table(data, rescored), formation_quirks_table(data), formation_table(data),
+                  timing_table(data), scaling_table(data)]
         tdir = out / "tables"
         for t in tables:
             write_text_atomic(tdir / f"{t.key}.tex", t.latex())
@@ -1137,7 +1174,9 @@ def _compose(out, data, scenarios, tables, t2, cl, traj, made, figures, sweep_se
     L += ["Each effect isolated (Sequential, mean per-robot view reward over the starts run; Δ vs paper mode):", "",
           by["deviations"].markdown(), "",
           "The *sum of the three* adds the three single effects; comparing it with *authors-code (all)* shows "
-          "how much the effects interact.", ""]
+          "how much the effects interact.", "",
+          "The formation baseline, each of its two deviations alone (per-robot view reward; Δ vs paper mode):", "",
+          by["formation_quirks"].markdown(), ""]
 
     L += ["## Notes on the results", ""]
     pc, ac = t2["paper"][1], t2["authors-code"][1]

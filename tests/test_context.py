@@ -18,7 +18,7 @@ from greedy_perspectives.geometry import SceneGeometry
 from greedy_perspectives.oracle import RewardOracle
 from greedy_perspectives.render import Renderer, create_context
 
-APT = "libegl1 libegl-mesa0 libgl1-mesa-dri"
+APT = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
 
 
 @pytest.fixture

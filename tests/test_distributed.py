@@ -1,7 +1,8 @@
 """``--executor ray`` on a real local Ray instance: the same runs as the local executor, written
 into the same folder, resumable, and the connect-to-an-existing-cluster path (``--address``).
 
-About 35 s on 2 cores: Ray takes ~5 s to start an instance and each sweep renders for real.
+About 25 s on 2 cores: Ray takes ~5 s to start an instance, and every sweep renders for real.
+Ray is in the dev extra, so these tests never skip: without Ray, the import below fails them.
 """
 
 from __future__ import annotations
@@ -14,10 +15,10 @@ import sys
 from pathlib import Path
 
 import pytest
+import ray
 
-import ray  # the dev extra installs it: never skipped, a missing Ray fails here, loudly
-
-from greedy_perspectives.experiments import TIMING_COLUMNS, make_tasks, sweep
+from greedy_perspectives.distributed import _Queue
+from greedy_perspectives.experiments import TIMING_COLUMNS, Task, make_tasks, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -47,15 +48,16 @@ def _chunk_pids(cache: Path) -> set[int]:
 
 
 def test_ray_sweep_summary_and_run_files_equal_the_local_executors_except_timing(tmp_path):
-    sweep_args = ["sweep", "split", "--planner", "sequential", "--start", "0-2", "--workers", "2"]
+    sweep_args = ["sweep", "split", "merge", "--planner", "sequential", "--start", "0-1", "--workers", "2"]
     _cli(*sweep_args, "--out", str(tmp_path / "local"), cache=tmp_path / "cache-local")
     r = _cli(*sweep_args, "--out", str(tmp_path / "ray"), "--executor", "ray", cache=tmp_path / "cache-ray")
-    assert "3 runs done, 0 already done (skipped), 0 failed" in r.stdout, r.stdout + r.stderr
+    assert "4 runs done, 0 already done (skipped), 0 failed" in r.stdout, r.stdout + r.stderr
 
     local, distributed = summary_without_timing(tmp_path / "local"), summary_without_timing(tmp_path / "ray")
-    assert len(local) == 3 and [row["start"] for row in local] == ["0", "1", "2"]
+    assert [(row["scenario"], row["start"]) for row in local] == [("merge", "0"), ("merge", "1"), ("split", "0"),
+                                                                  ("split", "1")]
     assert distributed == local
-    for stem in ("split-sequential-0", "split-sequential-1", "split-sequential-2"):
+    for stem in ("split-sequential-0", "split-sequential-1", "merge-sequential-0", "merge-sequential-1"):
         # the per-step CSV (view reward and every pose at every step) is byte-identical
         assert (tmp_path / "ray" / "runs" / f"{stem}.csv").read_bytes() == \
             (tmp_path / "local" / "runs" / f"{stem}.csv").read_bytes()
@@ -117,3 +119,19 @@ def test_ray_executor_with_an_unreachable_address_fails_at_once_in_one_line(tmp_
     assert r.returncode == 2, r.stdout + r.stderr
     assert "error: cannot reach the Ray cluster at 127.0.0.1:1" in r.stderr and "Traceback" not in r.stderr
     assert not list((tmp_path / "runs").glob("*.json"))
+
+
+def test_ray_workers_keep_to_their_scenario_and_spread_over_scenarios():
+    """The hand-out order: two workers on two scenarios render each scenario's views once (measured
+    in docs/scaling.md: as many oracle misses as one worker, where the local pool renders 1.7x)."""
+    tasks = [Task("split", "sequential", k) for k in range(3)] + [Task("merge", "sequential", k) for k in range(2)]
+    q = _Queue(tasks)
+    got = [(w, q.take(w)) for w in ("a", "b", "a", "b", "a")]
+    assert [(w, t.scenario, t.start) for w, t in got] == [
+        ("a", "split", 0), ("b", "merge", 0), ("a", "split", 1), ("b", "merge", 1), ("a", "split", 2)]
+    assert len(q) == 0
+    # a worker whose scenario is used up joins the one with the fewest workers
+    q = _Queue(tasks + [Task("corridor", "sequential", 0)])
+    order = [(w, q.take(w).scenario) for w in ("a", "b", "c", "c", "c", "c")]
+    assert order[:3] == [("a", "split"), ("b", "merge"), ("c", "corridor")]
+    assert order[3][1] in ("split", "merge") and len(q) == 0

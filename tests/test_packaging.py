@@ -4,7 +4,7 @@ virtual environment in a temporary folder outside the checkout, and the installe
 run there: ``doctor``, ``plan``, ``sweep`` (with the environment the Dockerfile sets).
 
 Dependencies resolve through pip as configured on the machine (its cache and index), so the first
-run on a new machine downloads them once. About 40 s in all on 2 cores, most of it pip.
+run on a new machine downloads them once. About 35 s in all on 2 cores, 20 s of it pip.
 """
 
 from __future__ import annotations
@@ -195,3 +195,42 @@ def test_dockerfile_is_slim_debian_headless_non_root_and_installs_only_through_i
     cp = next(line for line in staged.splitlines() if line.startswith("cp ") and "dist/docker" in line)
     assert "docker/install.sh" in cp and ".whl" in cp and "docker/Dockerfile" in cp
     assert sorted(copies) == ["*.whl", "install.sh"]
+
+
+def test_docker_recipe_install_has_the_service_extra_and_serve_answers_health(installed, tmp_path):
+    """The image's default EXTRAS make ``docker run -p ... IMAGE serve ...`` work: the same install
+    serves (here on the loopback and a free port; in the container with ``--host 0.0.0.0``)."""
+    import signal
+    import time
+    import urllib.request
+
+    args, _ = dockerfile_args_and_env()
+    assert "service" in args["EXTRAS"].split(",")
+    env = _clean_env(GREEDY_PERSPECTIVES_CACHE=str(tmp_path / "cache"), EGL_PLATFORM="surfaceless")
+    proc = subprocess.Popen([str(installed["venv"] / "bin" / "greedy-perspectives"), "serve", "split", "--host",
+                             "127.0.0.1", "--port", "0"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        line = proc.stdout.readline()  # "serving split on http://127.0.0.1:PORT ..."
+        m = re.search(r"http://127\.0\.0\.1:(\d+)", line)
+        assert m, line + (proc.stderr.read() if proc.poll() is not None else "")
+        url = f"http://127.0.0.1:{m.group(1)}/health"
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                with urllib.request.urlopen(url, timeout=5) as resp:
+                    health = json.load(resp)
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.2)
+        assert health["status"] == "ok" and health["scenarios"] == ["split"]
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, proc.stderr.read()

@@ -23,7 +23,7 @@ __all__ = ["GLContext", "create_context", "probe_backends", "BACKENDS", "REQUIRE
 
 BACKENDS = ("egl", "osmesa", "glfw")
 REQUIRED_GL = 330  # geometry shaders, integer render targets; compute needs 430 and is optional
-INSTALL_HINT = ("install Mesa's EGL and software rasteriser: apt-get install libegl1 libegl-mesa0 "
+INSTALL_HINT = ("install Mesa's EGL and software rasteriser: apt-get install libegl1 libegl-mesa0 libgl1 "
                 "libgl1-mesa-dri (optionally libosmesa6 for the OSMesa fallback)")
 ENV_VAR = "GREEDY_PERSPECTIVES_GL"
 
