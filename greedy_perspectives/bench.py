@@ -49,8 +49,9 @@ def _time(fn: Callable[[], object]) -> float:
 def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200, rounds: int = 3,
                  backend: str | None = None, progress: Callable[[str], None] | None = None) -> dict:
     """States/s of the naive path (one full-frame draw and read-back per view) and of the planning
-    path on the same random states, interleaved over ``rounds``; plus a full sweep of one time step
-    and the compute-shader reduction for comparison."""
+    path on the same ``sample`` random grid states of time step 0 (one batch, as the planner asks:
+    "R200" of ``../shared/RENDERING-SPEED.md``), interleaved over ``rounds``; plus a full sweep of
+    one time step and the compute-shader reduction for comparison."""
     from .render.renderer import Renderer
 
     out: dict = {}
@@ -58,7 +59,8 @@ def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200
         sc = scenario_mod.load(name)
         geo = SceneGeometry.from_scenario(sc)
         camera = sc.robots[min(1, sc.n_robots - 1)].camera
-        st, ts = _sample_states(sc, sample, seed=7)
+        st, _ = _sample_states(sc, sample, seed=7)
+        ts = np.zeros(len(st), dtype=np.int64)  # one time step: the planner's batches are per step
         poses = state_poses(sc.world, sc.motion.headings, st)
         order = np.argsort(ts, kind="stable")
         groups = [(int(t), order[ts[order] == t]) for t in np.unique(ts)]

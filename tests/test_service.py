@@ -297,18 +297,21 @@ def test_jobs_queued_while_the_worker_is_busy_run_as_one_batch_with_merged_oracl
     rows = _poses_near_actors(sc, 20, seed=8)
     rows[:, 4] = 5  # one step, one camera: the five small jobs merge into one oracle call
     s0 = worker.stats.as_dict()
-    slow = worker.densities("split", service.group_parts(sc, [service.ViewGroup(camera=cold.__dict__,
-                                                                                  states=big.tolist())])[0], len(big))
     pose_rows = [[*r[:4], int(r[4])] for r in rows.tolist()]
-    small = [worker.densities("split", service.group_parts(sc, [service.ViewGroup(robot=1, poses=pose_rows[4 * i:4 * i + 4])])[0], 4)
-             for i in range(5)]
+    # Hold the worker's lock (reentrant) while queueing: the worker cannot take a job until all six
+    # are queued, so it must take them as one batch. Deterministic, whatever the machine's speed.
+    with worker._cond:
+        slow = worker.densities("split", service.group_parts(sc, [service.ViewGroup(camera=cold.__dict__,
+                                                                                      states=big.tolist())])[0], len(big))
+        small = [worker.densities("split", service.group_parts(sc, [service.ViewGroup(robot=1, poses=pose_rows[4 * i:4 * i + 4])])[0], 4)
+                 for i in range(5)]
     assert np.array_equal(_bits(slow.result(60)), _bits(reference["split"].densities(cold, big)))
     for i, f in enumerate(small):
         assert np.array_equal(_bits(f.result(60)), _bits(_local_poses(reference["split"], 1, rows[4 * i:4 * i + 4])))
     s1 = worker.stats.as_dict()
-    # the slow job, and the five queued behind it together (or all six at once if the worker woke late)
-    assert s1["batches"] - s0["batches"] in (1, 2)
-    assert s1["max_batch_jobs"] >= 5
+    # all six jobs in one batch; the five pose jobs (one camera, one step) in one oracle call
+    assert s1["batches"] - s0["batches"] == 1
+    assert s1["max_batch_jobs"] >= 6
     assert s1["oracle_calls"] - s0["oracle_calls"] == 2
 
 
