@@ -37,7 +37,7 @@ wheel: $(STAMP) ## Build the wheel and sdist into dist/ (python -m build; shader
 	rm -f dist/greedy_perspectives-*
 	$(BIN)/python -m build --outdir dist .
 
-docker: wheel ## Build the headless Docker image (IMAGE=greedy-perspectives; EXTRAS=service,ray adds Ray; docs/docker.md)
+docker: wheel ## Build the headless Docker image (needs a Docker engine; IMAGE=, EXTRAS=service,ray adds Ray; docs/docker.md)
 	rm -rf dist/docker && mkdir -p dist/docker
 	cp docker/Dockerfile docker/install.sh dist/greedy_perspectives-*.whl dist/docker/
 	docker build -t $(IMAGE) --build-arg EXTRAS="$(EXTRAS)" dist/docker
