@@ -197,106 +197,149 @@ def _start_server(name: str, cache_dir: str, backend: str | None):
     return proc, f"http://127.0.0.1:{m.group(1)}"
 
 
-def bench_service(name: str = "split", batch: int = 256, batches: int = 8, rounds: int = 5,
-                  clients: int = 4, backend: str | None = None,
+def bench_service(name: str = "split", batch: int | tuple[int, ...] | list[int] = (256, 4096), batches: int = 8,
+                  rounds: int = 5, clients: int = 4, backend: str | None = None,
                   progress: Callable[[str], None] | None = None) -> dict:
     """Views/s of the HTTP service (``serve`` in a subprocess, the stdlib client) next to the
-    in-process oracle, on the same ``batches`` batches of ``batch`` views, for discrete states and
-    for continuous poses (random steps; in-process they are grouped per step, as a planner would).
+    in-process oracle, on the same batches of ``batch`` views (one size or several), for discrete
+    states and for continuous poses (random steps; in-process they are grouped per step, as a
+    planner would). ``batches`` requests per pass for the first size; a later size gets as many
+    views per pass but at least 4 requests (batch 4096 after 8 x 256: 4 x 4096).
 
     Cold: the first pass over fresh caches, HTTP and in-process batch by batch. Warm: ``rounds``
     interleaved rounds once both caches hold every answer, so the difference is the service's
-    overhead (HTTP, JSON, validation, the worker hand-off); the JSON and base64 answer formats
-    both, and ``clients`` threads at once. ``ratio`` = in-process views/s / HTTP views/s.
+    overhead (HTTP, encoding, validation, the worker hand-off): the client's default (binary rows,
+    binary answers), base64 answers, JSON rows and answers, and ``clients`` threads at once.
+    ``ratio`` = in-process views/s / HTTP views/s. The first size's results are at the top level
+    (as ``bench service --batch`` reports them); every size's are under ``by_batch``.
     """
     import os
     import signal
     import tempfile
-    import threading
 
-    from .client import OracleClient, PoseViews
     from .oracle import RewardOracle
 
+    def one_size(sc: scenario_mod.Scenario, oracle, url: str, batch: int, batches: int, rounds: int,
+                 clients: int, seed: int, progress: Callable[[str], None] | None) -> dict:
+        """One batch size of :func:`bench_service` against a running server and a local oracle."""
+        import threading
+
+        from .client import OracleClient, PoseViews
+
+        name = sc.name
+        robot = min(1, sc.n_robots - 1)
+        rng = np.random.default_rng(5 + 1000 * seed)
+        nx, ny = sc.world.shape
+        g = sc.world.grid_size
+        states = [np.concatenate([st, ts[:, None]], axis=1) for st, ts in
+                  (_sample_states(sc, batch, seed=100 + 1000 * seed + b) for b in range(batches))]
+        poses = [np.stack([rng.uniform(0, nx * g, batch), rng.uniform(0, ny * g, batch),
+                           np.full(batch, sc.world.flight_altitude), rng.uniform(-np.pi, np.pi, batch),
+                           rng.integers(0, sc.horizon, batch)], axis=1) for _ in range(batches)]
+        fast = OracleClient(url, name)  # the defaults: binary rows, binary answers
+        b64 = OracleClient(url, name, format="base64")
+        js = OracleClient(url, name, format="json", rows="json")
+
+        def local(kind: str, b: int) -> np.ndarray:
+            if kind == "states":
+                return oracle.densities(robot, states[b])
+            p = poses[b]
+            out = np.empty((len(p), oracle.n_faces), dtype=np.float32)
+            t = p[:, 4].astype(np.int64)
+            for tt in np.unique(t):
+                sel = t == tt
+                out[sel] = oracle.densities_at(robot, p[sel, :4], int(tt))
+            return out
+
+        def remote(client: OracleClient, kind: str, b: int) -> np.ndarray:
+            if kind == "states":
+                return client.densities(robot, states[b])
+            return client.query([PoseViews(poses[b], robot)])[0][0]
+
+        def same(a: np.ndarray, ref: np.ndarray) -> bool:
+            return bool(np.array_equal(a.view(np.uint32), ref.view(np.uint32)))
+
+        res: dict = {"scenario": name, "robot": robot, "batch": batch, "batches": batches, "rounds": rounds,
+                     "clients": clients, "url_host": "127.0.0.1"}
+        for kind in ("states", "poses"):
+            if progress:
+                progress(f"service {name} {kind}, batch {batch}: cold pass")
+            cold_http, cold_local, equal = 0.0, 0.0, True
+            for b in range(batches):
+                t0 = time.perf_counter()
+                a = remote(fast, kind, b)
+                cold_http += time.perf_counter() - t0
+                t0 = time.perf_counter()
+                ref = local(kind, b)
+                cold_local += time.perf_counter() - t0
+                equal &= same(a, ref)
+            for client in (b64, js):
+                equal &= same(remote(client, kind, 0), local(kind, 0))
+            n = batch * batches
+            warm: dict[str, list[float]] = {"local": [], "http": [], "http_base64": [], "http_json": [], "http_clients": []}
+            for r in range(rounds):
+                if progress:
+                    progress(f"service {name} {kind}, batch {batch}: warm round {r + 1}/{rounds}")
+                warm["local"].append(n / _time(lambda: [local(kind, b) for b in range(batches)]))
+                warm["http"].append(n / _time(lambda: [remote(fast, kind, b) for b in range(batches)]))
+                warm["http_base64"].append(n / _time(lambda: [remote(b64, kind, b) for b in range(batches)]))
+                warm["http_json"].append(n / _time(lambda: [remote(js, kind, b) for b in range(batches)]))
+
+                def many() -> None:
+                    ths = [threading.Thread(target=lambda: [remote(fast, kind, b) for b in range(batches)])
+                           for _ in range(clients)]
+                    for th in ths:
+                        th.start()
+                    for th in ths:
+                        th.join()
+
+                warm["http_clients"].append(n * clients / _time(many))
+            med = {k: statistics.median(v) for k, v in warm.items()}
+
+            def ratio(key: str) -> float:
+                return round(statistics.median([a / b for a, b in zip(warm["local"], warm[key])]), 2)
+
+            res[kind] = {
+                "inprocess_views_per_s": round(med["local"], 1),
+                "http_views_per_s": round(med["http"], 1),
+                "http_base64_views_per_s": round(med["http_base64"], 1),
+                "http_json_views_per_s": round(med["http_json"], 1),
+                "http_clients_views_per_s": round(med["http_clients"], 1),
+                "ratio": ratio("http"),
+                "ratio_base64": ratio("http_base64"),
+                "ratio_json": ratio("http_json"),
+                "ratio_per_round": [round(a / b, 2) for a, b in zip(warm["local"], warm["http"])],
+                "cold_inprocess_views_per_s": round(n / cold_local, 1),
+                "cold_http_views_per_s": round(n / cold_http, 1),
+                "cold_ratio": round(cold_http / cold_local, 2),
+                "bit_equal": equal,
+            }
+        for client in (fast, b64, js):
+            client.close()  # this thread's connections
+        return res
+
+    sizes = [int(batch)] if isinstance(batch, (int, np.integer)) else [int(b) for b in batch]
     sc = scenario_mod.load(name)
-    robot = min(1, sc.n_robots - 1)
-    rng = np.random.default_rng(5)
-    nx, ny = sc.world.shape
-    g = sc.world.grid_size
-    states = [np.concatenate([st, ts[:, None]], axis=1) for st, ts in
-              (_sample_states(sc, batch, seed=100 + b) for b in range(batches))]
-    poses = [np.stack([rng.uniform(0, nx * g, batch), rng.uniform(0, ny * g, batch),
-                       np.full(batch, sc.world.flight_altitude), rng.uniform(-np.pi, np.pi, batch),
-                       rng.integers(0, sc.horizon, batch)], axis=1) for _ in range(batches)]
+    res: dict = {}
     with tempfile.TemporaryDirectory() as tmp:
         proc, url = _start_server(name, os.path.join(tmp, "server"), backend)
         try:
-            b64, js = OracleClient(url, name), OracleClient(url, name, format="json")
             with RewardOracle(sc, cache_dir=os.path.join(tmp, "local"), backend=backend, quiet=True) as oracle:
                 oracle.renderer  # noqa: B018 - the GL context exists before timing, as the server's does
-
-                def local(kind: str, b: int) -> np.ndarray:
-                    if kind == "states":
-                        return oracle.densities(robot, states[b])
-                    p = poses[b]
-                    out = np.empty((len(p), oracle.n_faces), dtype=np.float32)
-                    t = p[:, 4].astype(np.int64)
-                    for tt in np.unique(t):
-                        sel = t == tt
-                        out[sel] = oracle.densities_at(robot, p[sel, :4], int(tt))
-                    return out
-
-                def remote(client: OracleClient, kind: str, b: int) -> np.ndarray:
-                    if kind == "states":
-                        return client.densities(robot, states[b])
-                    return client.query([PoseViews(poses[b], robot)])[0][0]
-
-                res: dict = {"scenario": name, "robot": robot, "batch": batch, "batches": batches, "rounds": rounds,
-                             "clients": clients, "url_host": "127.0.0.1"}
-                for kind in ("states", "poses"):
+                by_batch = {}
+                for k, size in enumerate(sizes):
+                    n_batches = batches if k == 0 else max(4, batches * sizes[0] // size)
+                    by_batch[str(size)] = one = one_size(sc, oracle, url, size, n_batches, rounds, clients,
+                                                         seed=k, progress=progress)
                     if progress:
-                        progress(f"service {name} {kind}: cold pass")
-                    cold_http, cold_local, equal = 0.0, 0.0, True
-                    for b in range(batches):
-                        t0 = time.perf_counter()
-                        a = remote(b64, kind, b)
-                        cold_http += time.perf_counter() - t0
-                        t0 = time.perf_counter()
-                        ref = local(kind, b)
-                        cold_local += time.perf_counter() - t0
-                        equal &= bool(np.array_equal(a.view(np.uint32), ref.view(np.uint32)))
-                    equal &= bool(np.array_equal(remote(js, kind, 0).view(np.uint32), local(kind, 0).view(np.uint32)))
-                    n = batch * batches
-                    warm: dict[str, list[float]] = {"local": [], "http_base64": [], "http_json": [], "http_clients": []}
-                    for r in range(rounds):
-                        if progress:
-                            progress(f"service {name} {kind}: warm round {r + 1}/{rounds}")
-                        warm["local"].append(n / _time(lambda: [local(kind, b) for b in range(batches)]))
-                        warm["http_base64"].append(n / _time(lambda: [remote(b64, kind, b) for b in range(batches)]))
-                        warm["http_json"].append(n / _time(lambda: [remote(js, kind, b) for b in range(batches)]))
-
-                        def many() -> None:
-                            ths = [threading.Thread(target=lambda: [remote(b64, kind, b) for b in range(batches)])
-                                   for _ in range(clients)]
-                            for th in ths:
-                                th.start()
-                            for th in ths:
-                                th.join()
-
-                        warm["http_clients"].append(n * clients / _time(many))
-                    med = {k: statistics.median(v) for k, v in warm.items()}
-                    res[kind] = {
-                        "inprocess_views_per_s": round(med["local"], 1),
-                        "http_views_per_s": round(med["http_base64"], 1),
-                        "http_json_views_per_s": round(med["http_json"], 1),
-                        "http_clients_views_per_s": round(med["http_clients"], 1),
-                        "ratio": round(statistics.median([a / b for a, b in zip(warm["local"], warm["http_base64"])]), 2),
-                        "ratio_json": round(statistics.median([a / b for a, b in zip(warm["local"], warm["http_json"])]), 2),
-                        "ratio_per_round": [round(a / b, 2) for a, b in zip(warm["local"], warm["http_base64"])],
-                        "cold_inprocess_views_per_s": round(n / cold_local, 1),
-                        "cold_http_views_per_s": round(n / cold_http, 1),
-                        "cold_ratio": round(cold_http / cold_local, 2),
-                        "bit_equal": equal,
-                    }
+                        for kind in ("states", "poses"):
+                            v = one[kind]
+                            progress(f"service {name} {kind}, batch {size}: warm HTTP {v['http_views_per_s']:,.0f} "
+                                     f"views/s (base64 {v['http_base64_views_per_s']:,.0f}, json "
+                                     f"{v['http_json_views_per_s']:,.0f}) vs in-process "
+                                     f"{v['inprocess_views_per_s']:,.0f}: {v['ratio']:.1f}x")
+                res.update(by_batch[str(sizes[0])])
+                res["by_batch"] = by_batch
         finally:
             proc.send_signal(signal.SIGTERM)
             try:
@@ -306,4 +349,5 @@ def bench_service(name: str = "split", batch: int = 256, batches: int = 8, round
                 res_code = None
         res["server_exit_code"] = res_code
     return res
+
 

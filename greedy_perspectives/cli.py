@@ -582,13 +582,14 @@ def bench_service_cmd(name: str, batch: int, batches: int, rounds: int, as_json:
 
 def _service_lines(res: dict) -> list[str]:
     out = []
-    for kind in ("states", "poses"):
-        v = res[kind]
-        out.append(f"service {res['scenario']} {kind}, batch {res['batch']}: warm HTTP {v['http_views_per_s']:,.0f} "
-                   f"views/s (json {v['http_json_views_per_s']:,.0f}, {res['clients']} clients "
-                   f"{v['http_clients_views_per_s']:,.0f}) vs in-process {v['inprocess_views_per_s']:,.0f}: "
-                   f"{v['ratio']:.1f}x; cold {v['cold_http_views_per_s']:,.0f} vs {v['cold_inprocess_views_per_s']:,.0f}: "
-                   f"{v['cold_ratio']:.2f}x; bit-equal {v['bit_equal']}")
+    for size, r in (res.get("by_batch") or {str(res["batch"]): res}).items():
+        for kind in ("states", "poses"):
+            v = r[kind]
+            out.append(f"service {res['scenario']} {kind}, batch {size}: warm HTTP {v['http_views_per_s']:,.0f} "
+                       f"views/s (json {v['http_json_views_per_s']:,.0f}, {res['clients']} clients "
+                       f"{v['http_clients_views_per_s']:,.0f}) vs in-process {v['inprocess_views_per_s']:,.0f}: "
+                       f"{v['ratio']:.1f}x; cold {v['cold_http_views_per_s']:,.0f} vs "
+                       f"{v['cold_inprocess_views_per_s']:,.0f}: {v['cold_ratio']:.2f}x; bit-equal {v['bit_equal']}")
     return out
 
 

@@ -90,13 +90,17 @@ class StateViews:
     robot: int | None = None
     camera: CameraLike | None = None
 
-    def to_json(self) -> dict:
+    def to_json(self, binary: bool = False) -> dict:
+        """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
+        little-endian int32 (the fast form; values outside int32 go as JSON, for the server to name)."""
         a = np.asarray(self.states)
         if a.size and not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"states must be integers x, y, heading, t; got dtype {a.dtype}")
-        rows = np.ascontiguousarray(a.reshape(-1, 4), dtype=np.int64)
+        rows = a.reshape(-1, 4)
         who = {"robot": int(self.robot)} if self.robot is not None else {"camera": _camera_json(self.camera)}
-        return {**who, "states": rows}
+        if binary and (not rows.size or (rows.min() >= -2 ** 31 and rows.max() < 2 ** 31)):
+            return {**who, "states": _binary(rows, "<i4", "int32")}
+        return {**who, "states": np.ascontiguousarray(rows, dtype=np.int64)}
 
 
 @dataclass(frozen=True)
@@ -107,6 +111,20 @@ class PoseViews:
     poses: Any
     camera: CameraLike = 0
     t: int | None = None
+
+    def array(self) -> np.ndarray:
+        """``(n, 5) float64`` rows x, y, z, yaw, t (t checked to be integers)."""
+        p = np.asarray(self.poses, dtype=np.float64)
+        p = p.reshape(-1, p.shape[-1] if p.ndim else 1)
+        if self.t is not None:
+            if p.shape[1] != 4:
+                raise ValueError(f"with t, poses must be (n, 4) x, y, z, yaw; got shape {p.shape}")
+            return np.concatenate([p, np.full((len(p), 1), float(int(self.t)))], axis=1)
+        if p.shape[1] != 5:
+            raise ValueError(f"poses must be (n, 5) x, y, z, yaw, t (or give t); got shape {p.shape}")
+        if not np.array_equal(p[:, 4].astype(np.int64), p[:, 4]):
+            raise ValueError("poses: the time step column must hold integers")
+        return p
 
     def rows(self) -> list:
         p = np.asarray(self.poses, dtype=np.float64)
@@ -127,11 +145,21 @@ class PoseViews:
         out[:, 4] = steps
         return out.tolist()
 
-    def to_json(self) -> dict:
+    def to_json(self, binary: bool = False) -> dict:
+        """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
+        little-endian float64 ``(n, 5)`` (the fast form; exact, NaN included for the server to name)."""
+        if binary:
+            return {"camera": _camera_json(self.camera), "poses": _binary(self.array(), "<f8", "float64")}
         return {"camera": _camera_json(self.camera), "poses": self.rows()}
 
 
 Views = Union[StateViews, PoseViews]
+
+
+def _binary(rows: np.ndarray, dtype: str, name: str) -> dict:
+    """The service's binary array object: ``{"dtype", "shape", "base64"}`` of little-endian rows."""
+    a = np.ascontiguousarray(rows, dtype=dtype)
+    return {"dtype": name, "shape": list(a.shape), "base64": base64.b64encode(a.data).decode("ascii")}
 
 
 @dataclass(frozen=True)
@@ -180,6 +208,22 @@ def decode_png(data: bytes) -> np.ndarray:
     return raw[:, 1:].reshape(h, w, 3).copy()
 
 
+def _read(resp: http.client.HTTPResponse) -> bytes | bytearray:
+    """The whole body: with a Content-Length, read into one preallocated ``bytearray``."""
+    length = resp.getheader("Content-Length")
+    if length is None or resp.chunked:
+        return resp.read()
+    buf = bytearray(int(length))
+    view, got = memoryview(buf), 0
+    while got < len(buf):
+        n = resp.readinto(view[got:])
+        if not n:
+            raise http.client.IncompleteRead(bytes(view[:got]), len(buf) - got)
+        got += n
+    resp.read()  # lets http.client finish the response (keep-alive)
+    return buf
+
+
 class _Connection(http.client.HTTPConnection):
     """Keep-alive connection with Nagle off: http.client sends the headers and the body in two
     writes, and Nagle plus delayed ACKs would hold the second one back."""
@@ -195,12 +239,18 @@ class _TLSConnection(http.client.HTTPSConnection):
         self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
 
 
+FORMATS = ("binary", "base64", "json")
+ROWS = ("binary", "json")
+
+
 class OracleClient:
     """Client of one service at ``url``; ``scenario`` is the default for every call (needed when
-    the service loads several). ``format``: ``base64`` (exact float32, fastest) or ``json``."""
+    the service loads several). ``format``: how answers come back: ``binary`` (raw float32, the
+    fastest; ``view_reward`` then uses base64), ``base64`` (exact float32 inside JSON) or ``json``.
+    ``rows``: how view rows are sent: ``binary`` (base64 arrays, the fastest) or ``json`` arrays."""
 
     def __init__(self, url: str = "http://127.0.0.1:8765", scenario: str | None = None, timeout: float = 300.0,
-                 format: str = "base64"):
+                 format: str = "binary", rows: str = "binary"):
         parts = urlsplit(url if "://" in url else f"http://{url}")
         if parts.scheme not in ("http", "https") or not parts.hostname:
             raise ValueError(f"expected an http(s)://host:port URL, got {url!r}")
@@ -209,9 +259,11 @@ class OracleClient:
         self._host, self._port = parts.hostname, parts.port or (443 if self._https else 80)
         self._prefix = parts.path.rstrip("/")
         self.timeout = timeout
-        if format not in ("base64", "json"):
-            raise ValueError(f"format must be 'base64' or 'json', got {format!r}")
-        self.format = format
+        if format not in FORMATS:
+            raise ValueError(f"format must be one of {', '.join(FORMATS)}; got {format!r}")
+        if rows not in ROWS:
+            raise ValueError(f"rows must be one of {', '.join(ROWS)}; got {rows!r}")
+        self.format, self.rows = format, rows
         self._scenario = scenario
         self._local = threading.local()
         self._described: dict[str, dict] = {}
@@ -243,6 +295,12 @@ class OracleClient:
         """Send one request (JSON body) and return ``(status, content type, body)``; raises
         :class:`ServiceError` for any status >= 400. A dropped keep-alive connection is retried once
         (every call is a pure function of its input, so repeating it is safe)."""
+        status, headers, data = self._request(method, path, body)
+        return status, headers.get("Content-Type", ""), bytes(data)
+
+    def _request(self, method: str, path: str, body: Any = None) -> tuple[int, Any, bytes | bytearray]:
+        """:meth:`request` giving the headers, and a body read straight into a ``bytearray`` when
+        its length is known (so numpy can use it in place, writable, without another copy)."""
         payload = None if body is None else dumps(body)
         headers = {"Content-Type": "application/json"} if payload is not None else {}
         for attempt in (0, 1):
@@ -250,7 +308,7 @@ class OracleClient:
             try:
                 conn.request(method, self._prefix + path, body=payload, headers=headers)
                 resp = conn.getresponse()
-                data = resp.read()
+                data = _read(resp)
                 break
             except (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError,
                     http.client.CannotSendRequest, http.client.BadStatusLine) as exc:
@@ -265,11 +323,11 @@ class OracleClient:
                 err = json.loads(data)
                 raise ServiceError(resp.status, str(err.get("field", "")), str(err.get("message", data[:200])))
             except (ValueError, AttributeError):
-                raise ServiceError(resp.status, "", data[:200].decode(errors="replace")) from None
-        return resp.status, resp.getheader("Content-Type", ""), data
+                raise ServiceError(resp.status, "", bytes(data[:200]).decode(errors="replace")) from None
+        return resp.status, resp.headers, data
 
     def _json(self, method: str, path: str, body: Any = None) -> Any:
-        return loads(self.request(method, path, body)[2])
+        return loads(self._request(method, path, body)[2])
 
     # -- scenario -------------------------------------------------------------------------------
 
@@ -310,10 +368,20 @@ class OracleClient:
               scenario: str | None = None) -> tuple[list[np.ndarray], np.ndarray]:
         """Densities of view groups and of query objects in one request: ``([(n_g, F)], (m, F))``."""
         name = self.scenario(scenario)
-        body = {"views": [v.to_json() for v in views], "queries": list(queries), "format": self.format}
-        res = self._json("POST", f"/scenarios/{name}/densities", body)
-        f = int(res["n_faces"])
-        return [_decode_array(v, f) for v in res["views"]], _decode_array(res["queries"], f)
+        binary = self.rows == "binary"
+        body = {"views": [v.to_json(binary) for v in views], "queries": list(queries), "format": self.format}
+        _, headers, data = self._request("POST", f"/scenarios/{name}/densities", body)
+        if self.format != "binary":
+            res = loads(data)
+            f = int(res["n_faces"])
+            return [_decode_array(v, f) for v in res["views"]], _decode_array(res["queries"], f)
+        f = int(headers["X-N-Faces"])
+        sizes = [int(v) for v in headers.get("X-Views-Rows", "").split(",") if v]
+        out = np.frombuffer(data, dtype="<f4").reshape(-1, f)  # in place: data is a fresh bytearray
+        if out.dtype != np.float32:  # pragma: no cover - big-endian machines
+            out = out.astype(np.float32)
+        bounds = np.cumsum([0] + sizes)
+        return [out[a:b] for a, b in zip(bounds[:-1], bounds[1:])], out[bounds[-1]:]
 
     def densities(self, robot: int | CameraLike, states: Any, scenario: str | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (or a Camera) from discrete
@@ -334,7 +402,8 @@ class OracleClient:
         """Reward, per-step coverage and (on top of ``prior (horizon, n_faces)``) marginal gains of a
         set of views, e.g. several robots at one step or whole trajectories."""
         name = self.scenario(scenario)
-        body: dict[str, Any] = {"views": [v.to_json() for v in views], "format": self.format}
+        body: dict[str, Any] = {"views": [v.to_json(self.rows == "binary") for v in views],
+                                "format": "base64" if self.format == "binary" else self.format}
         if prior is not None:
             body["prior"] = np.asarray(prior, dtype=np.float64).tolist()
         r = self._json("POST", f"/scenarios/{name}/view-reward", body)

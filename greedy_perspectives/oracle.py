@@ -384,6 +384,19 @@ class RewardOracle:
         write_bytes_atomic(folder / name, _MAGIC + header + b"\n" + payload)
         return name
 
+    def lookup(self, robot: int | Camera, states: np.ndarray, inside: str = "blind") -> np.ndarray | None:
+        """:meth:`densities` from memory only: ``(n, n_faces) float32`` if every state ``(n, 4)``
+        (already validated) is memoised, else ``None``. Touches neither GL nor the disk, so a
+        caller that serialises access to the oracle may run it on any thread. It does not count
+        hits (the caller may combine several lookups into one answer)."""
+        table = self._tables.get(self.camera_key(self.camera_of(robot), inside))  # never creates one
+        if table is None:
+            return None
+        x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
+        if not table.known[t, x, y, h].all():
+            return None
+        return table.values[t, x, y, h]
+
     # -- memory ---------------------------------------------------------------------------------
 
     def memo_size(self, camera: int | Camera) -> tuple[int, int]:

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import asyncio
 import base64
+import binascii
 import collections
 import concurrent.futures
 import enum
@@ -93,7 +94,44 @@ StateRow = tuple[Int, Int, Int, Int]  # x, y, heading, t
 PoseRow = tuple[Num, Num, Num, Num, Int]  # x, y, z, yaw, t
 _STATE_COLS = ("x", "y", "heading", "t")
 _POSE_COLS = ("x", "y", "z", "yaw", "t")
-_TAGS = {"robot-index", "inline-camera", "state-query", "pose-query"}  # union tags in error locations
+#: union tags, dropped from error locations
+_TAGS = {"robot-index", "inline-camera", "state-query", "pose-query", "row-array", "binary-array"}
+#: Rows in a binary array: the row count (413 past MAX_QUERIES, checked with the other counts).
+Count = Annotated[int, Field(strict=True, ge=0, le=2 ** 31 - 1)]
+#: Base64 text of a binary array (standard alphabet, padded); the body limit bounds it too.
+B64 = Annotated[str, Field(max_length=MAX_BODY_BYTES)]
+
+
+class BinaryStates(BaseModel):
+    """Discrete states as one array: ``base64`` of little-endian int32 rows x, y, heading, t
+    (``shape`` ``[n, 4]``, row-major): the fast form, validated with numpy instead of per entry."""
+
+    model_config = ConfigDict(extra="forbid")
+    dtype: Literal["int32"]
+    shape: tuple[Count, Literal[4]]
+    base64: B64
+
+
+class BinaryPoses(BaseModel):
+    """Continuous poses as one array: ``base64`` of little-endian float64 rows x, y, z, yaw, t
+    (``shape`` ``[n, 5]``, row-major; t an integer value): the fast form."""
+
+    model_config = ConfigDict(extra="forbid")
+    dtype: Literal["float64"]
+    shape: tuple[Count, Literal[5]]
+    base64: B64
+
+
+def _rows_tag(v: Any) -> str:
+    return "binary-array" if isinstance(v, (dict, BinaryStates, BinaryPoses)) else "row-array"
+
+
+#: ``states``: a JSON array of rows or a binary array object.
+StateRows = Annotated[Union[Annotated[list[StateRow], Field(max_length=MAX_QUERIES), Tag("row-array")],
+                            Annotated[BinaryStates, Tag("binary-array")]], Discriminator(_rows_tag)]
+#: ``poses``: a JSON array of rows or a binary array object.
+PoseRows = Annotated[Union[Annotated[list[PoseRow], Field(max_length=MAX_QUERIES), Tag("row-array")],
+                           Annotated[BinaryPoses, Tag("binary-array")]], Discriminator(_rows_tag)]
 
 
 class CameraSpec(BaseModel):
@@ -147,10 +185,11 @@ class _Seen(BaseModel):
 
 class ViewGroup(_Seen):
     """Views of one camera: discrete ``states`` rows ``[x, y, heading, t]`` or continuous ``poses``
-    rows ``[x, y, z, yaw, t]`` (exactly one of them). Rows of any time steps may be mixed."""
+    rows ``[x, y, z, yaw, t]`` (exactly one of them), each a JSON array of rows or a binary array
+    object (:class:`BinaryStates`, :class:`BinaryPoses`). Rows of any time steps may be mixed."""
 
-    states: list[StateRow] | None = Field(default=None, max_length=MAX_QUERIES)
-    poses: list[PoseRow] | None = Field(default=None, max_length=MAX_QUERIES)
+    states: StateRows | None = None
+    poses: PoseRows | None = None
 
     @model_validator(mode="after")
     def _check(self) -> "ViewGroup":
@@ -160,8 +199,19 @@ class ViewGroup(_Seen):
         return self
 
     @property
+    def rows(self) -> Any:
+        return self.states if self.states is not None else self.poses
+
+    @property
+    def kind(self) -> str:
+        return "states" if self.states is not None else "poses"
+
+    @property
     def n(self) -> int:
-        return len(self.states if self.states is not None else self.poses or ())
+        rows = self.rows
+        if isinstance(rows, (BinaryStates, BinaryPoses)):
+            return rows.shape[0]
+        return len(rows or ())
 
 
 class StateQuery(_Seen):
@@ -202,16 +252,19 @@ def _query_tag(v: Any) -> str:
 Query = Annotated[Union[Annotated[StateQuery, Tag("state-query")], Annotated[PoseQuery, Tag("pose-query")]],
                   Discriminator(_query_tag)]
 Format = Literal["json", "base64"]
+DensityFormat = Literal["json", "base64", "binary"]
 
 
 class DensitiesRequest(BaseModel):
     """A batch of density queries: ``views`` (groups of rows, the fast form) and/or ``queries``
-    (one object per view). ``format``: ``json`` nested arrays, or ``base64`` little-endian float32."""
+    (one object per view). ``format``: ``json`` nested arrays, ``base64`` little-endian float32 in
+    the JSON answer, or ``binary``: the answer is the raw little-endian float32 rows themselves
+    (``application/octet-stream``, every group's rows then the queries'; sizes in headers)."""
 
     model_config = ConfigDict(extra="forbid")
     views: list[ViewGroup] = Field(default_factory=list, max_length=MAX_QUERIES)
     queries: list[Query] = Field(default_factory=list, max_length=MAX_QUERIES)
-    format: Format = "json"
+    format: DensityFormat = "json"
 
 
 class ViewRewardRequest(BaseModel):
@@ -292,7 +345,7 @@ def _validation_response(exc: RequestValidationError) -> Response:
     errors = exc.errors()
     err = errors[0] if errors else {"loc": ("body",), "msg": "invalid request", "type": "value_error"}
     kind = err.get("type", "")
-    loc = tuple(err.get("loc", ("body",)))
+    loc = tuple(p for p in err.get("loc", ("body",)) if not (isinstance(p, str) and p in _TAGS)) or ("body",)
     if kind == "json_invalid":
         detail = (err.get("ctx") or {}).get("error", "")
         pos = loc[1] if len(loc) > 1 else "?"
@@ -333,6 +386,12 @@ class Part:
         return (self.kind, self.camera, self.t)
 
 
+def _covers(part: Part, n: int) -> bool:
+    """Whether ``part`` holds rows ``0..n-1`` in order (its values are then the job's answer)."""
+    idx = part.index
+    return len(idx) == n and (n == 0 or (idx[0] == 0 and idx[-1] == n - 1 and bool((np.diff(idx) == 1).all())))
+
+
 @dataclass(eq=False)
 class _Job:
     scenario: str
@@ -349,6 +408,7 @@ class WorkerStats:
 
     jobs: int = 0
     views: int = 0
+    cached_jobs: int = 0  # of ``jobs``: warm discrete-state jobs answered on the event loop (no queue)
     batches: int = 0
     oracle_calls: int = 0
     max_batch_jobs: int = 0
@@ -373,6 +433,9 @@ class OracleWorker:
         self.max_pending, self.coalesce = max_pending, coalesce
         self._queue: collections.deque[_Job] = collections.deque()
         self._cond = threading.Condition()
+        # Held by the worker thread around every oracle call (and its stats), and tried without
+        # blocking by :meth:`cached_densities` on the event loop: the oracles are not thread-safe.
+        self._oracle_lock = threading.Lock()
         self._pending = 0
         self._busy = 0
         self._stopping = False
@@ -436,6 +499,41 @@ class OracleWorker:
         """Queue density parts; the future gives ``(n, n_faces) float32``."""
         return self.submit(_Job(scenario, "densities", n, concurrent.futures.Future(), parts=parts))
 
+    def cached_densities(self, scenario: str, parts: list[Part], n: int) -> np.ndarray | None:
+        """The answer of a discrete-states job straight from the oracle's memo, on the calling
+        thread, or ``None`` (then queue it): when any state is not in memory, any part is a pose
+        part, or the worker holds the oracle (never waits for it). A memo lookup is a numpy
+        gather that touches neither GL nor the disk, so it need not run on the worker thread; the
+        lock keeps it from racing the worker's writes, evictions and stats. Same bits as
+        ``RewardOracle.densities`` (which answers a fully known batch with this same gather)."""
+        if self._stopping or not self.alive or not parts or any(p.kind != "states" for p in parts):
+            return None
+        if not self._oracle_lock.acquire(blocking=False):
+            return None
+        try:
+            oracle = self._oracles.get(scenario)
+            if oracle is None:
+                return None
+            found = []
+            for p in parts:
+                v = oracle.lookup(p.camera, p.rows)  # memory only: no GL, no disk
+                if v is None:
+                    return None
+                found.append(v)
+            if len(parts) == 1 and _covers(parts[0], n):
+                out = found[0]
+            else:
+                out = np.zeros((n, oracle.n_faces), dtype=np.float32)
+                for p, v in zip(parts, found):
+                    out[p.index] = v
+            oracle.stats.hits += n
+            self.stats.jobs += 1
+            self.stats.views += n
+            self.stats.cached_jobs += 1
+            return out
+        finally:
+            self._oracle_lock.release()
+
     def image(self, scenario: str, camera: Camera, pose: np.ndarray, t: int,
               size: tuple[int, int]) -> concurrent.futures.Future:
         """Queue an image; the future gives ``(height, width, 3) uint8``."""
@@ -470,7 +568,8 @@ class OracleWorker:
                 self._busy = len(batch)
             live = [j for j in batch if j.future.set_running_or_notify_cancel()]
             try:
-                self._execute(live)
+                with self._oracle_lock:
+                    self._execute(live)
             except BaseException as exc:  # never let one batch kill the worker
                 log.exception("oracle worker batch failed")
                 for j in live:
@@ -480,7 +579,8 @@ class OracleWorker:
                 with self._cond:
                     self._pending -= n
                     self._busy = 0
-        self._close_oracles()
+        with self._oracle_lock:
+            self._close_oracles()
 
     def _close_oracles(self) -> None:
         for oracle in self._oracles.values():
@@ -514,9 +614,17 @@ class OracleWorker:
                     self.stats.failed_jobs += 1
                     job.future.set_exception(exc)
                 continue
-            outputs[id(job)] = np.zeros((job.n, self._oracles[job.scenario].n_faces), dtype=np.float32)
             for part in job.parts:
                 groups.setdefault((job.scenario,) + part.key, []).append((job, part))
+
+        def put(job: _Job, part: Part, values: np.ndarray) -> None:
+            if len(job.parts) == 1 and _covers(part, job.n):
+                outputs[id(job)] = values  # the oracle's answer as it is: no scatter, no copy
+            else:
+                if id(job) not in outputs:
+                    outputs[id(job)] = np.zeros((job.n, self._oracles[job.scenario].n_faces), dtype=np.float32)
+                outputs[id(job)][part.index] = values
+
         for gkey, members in groups.items():
             scenario, key = gkey[0], gkey[1:]
             live = [(j, p) for j, p in members if id(j) not in failed]
@@ -527,12 +635,12 @@ class OracleWorker:
                 values = self._call(scenario, key, rows)
                 off = 0
                 for j, p in live:
-                    outputs[id(j)][p.index] = values[off:off + len(p.rows)]
+                    put(j, p, values[off:off + len(p.rows)])
                     off += len(p.rows)
             except Exception:
                 for j, p in live:  # find the job at fault; the others still get their answers
                     try:
-                        outputs[id(j)][p.index] = self._call(scenario, key, p.rows)
+                        put(j, p, self._call(scenario, key, p.rows))
                     except Exception as exc:
                         failed[id(j)] = exc
             self._housekeep(scenario, key[1])
@@ -545,7 +653,10 @@ class OracleWorker:
             else:
                 self.stats.jobs += 1
                 self.stats.views += job.n
-                job.future.set_result(outputs[id(job)])
+                out = outputs.get(id(job))
+                if out is None:  # a job without rows
+                    out = np.zeros((job.n, self._oracles[job.scenario].n_faces), dtype=np.float32)
+                job.future.set_result(out)
 
     def _housekeep(self, scenario: str, camera: Camera) -> None:
         """Bound memory against any client: keep the memo tables of at most MAX_INLINE_CAMERAS
@@ -624,10 +735,57 @@ def _pose_parts(camera: Camera, rows: np.ndarray, index: np.ndarray) -> list[Par
             for s, a, b in zip(steps, starts, bounds)]
 
 
-def _group_arrays(group: ViewGroup) -> tuple[str, np.ndarray]:
-    if group.states is not None:
-        return "states", np.array(group.states, dtype=np.int64).reshape(-1, 4)
-    return "poses", np.array(group.poses, dtype=np.float64).reshape(-1, 5)
+def _decode_rows(enc: BinaryStates | BinaryPoses, where: str) -> np.ndarray:
+    """The rows of a binary array, checked: base64 alphabet and padding, and a byte length that
+    matches ``shape`` and ``dtype`` (422 naming ``<where>.base64``); poses must be finite."""
+    dtype = np.dtype("<i4") if enc.dtype == "int32" else np.dtype("<f8")
+    n, cols = enc.shape
+    try:
+        raw = base64.b64decode(enc.base64, validate=True)
+    except (binascii.Error, ValueError) as exc:
+        raise RequestError(422, f"{where}.base64", f"not valid base64 ({exc})") from None
+    need = n * cols * dtype.itemsize
+    if len(raw) != need:
+        raise RequestError(422, f"{where}.base64", f"decodes to {len(raw)} bytes; shape [{n}, {cols}] of "
+                                                   f"{enc.dtype} needs {need}")
+    rows = np.frombuffer(raw, dtype=dtype).reshape(n, cols)
+    if dtype.kind == "f":
+        bad = ~np.isfinite(rows)
+        if bad.any():
+            i, c = (int(v) for v in np.argwhere(bad)[0])
+            raise RequestError(422, f"{where}[{i}][{c}]", f"{_POSE_COLS[c]} must be a finite number, got {rows[i, c]!r}")
+        t = rows[:, 4]
+        frac = t != np.floor(t)
+        if frac.any():
+            i = int(np.argmax(frac))
+            raise RequestError(422, f"{where}[{i}][4]", f"t must be an integer, got {t[i]!r}")
+    return rows
+
+
+def _group_arrays(group: ViewGroup, where: str = "views[0]") -> tuple[str, np.ndarray]:
+    """``(kind, rows)``: states ``(n, 4)`` integers, poses ``(n, 5)`` float64, from either form."""
+    kind, rows = group.kind, group.rows
+    if isinstance(rows, (BinaryStates, BinaryPoses)):
+        return kind, _decode_rows(rows, f"{where}.{kind}")
+    if kind == "states":
+        return kind, np.array(rows, dtype=np.int64).reshape(-1, 4)
+    return kind, np.array(rows, dtype=np.float64).reshape(-1, 5)
+
+
+def check_counts(groups: Sequence[ViewGroup], extra: int = 0) -> list[int]:
+    """Each group's row count; 413 for a binary group past the per-group limit (a JSON array is
+    refused by its model) or for more than MAX_QUERIES views in all."""
+    sizes = []
+    for g, group in enumerate(groups):
+        n = group.n
+        if n > MAX_QUERIES:
+            where = f"views[{g}].{group.kind}"
+            raise RequestError(413, where, f"{n} rows, more than the limit of {MAX_QUERIES} entries per request")
+        sizes.append(n)
+    total = sum(sizes) + extra
+    if total > MAX_QUERIES:
+        raise RequestError(413, "views", f"{total} views in one request, the limit is {MAX_QUERIES}")
+    return sizes
 
 
 def group_parts(sc: Scenario, groups: Sequence[ViewGroup], offset: int = 0, name: str = "views") -> tuple[list[Part], list[np.ndarray]]:
@@ -638,7 +796,7 @@ def group_parts(sc: Scenario, groups: Sequence[ViewGroup], offset: int = 0, name
     for g, group in enumerate(groups):
         where = f"{name}[{g}]"
         camera = _resolve_camera(sc, group, where)
-        kind, rows = _group_arrays(group)
+        kind, rows = _group_arrays(group, where)
         arrays.append(rows)
         n = len(rows)
         index = np.arange(offset, offset + n, dtype=np.int64)
@@ -888,6 +1046,9 @@ def create_app(worker: OracleWorker) -> FastAPI:
     async def answer(name: str, parts: list[Part], n: int) -> np.ndarray:
         if not parts:
             return np.zeros((n, len(_faces(worker, name)[0])), dtype=np.float32)
+        cached = worker.cached_densities(name, parts, n)  # warm discrete states: no thread hop
+        if cached is not None:
+            return cached
         try:
             return await asyncio.wrap_future(worker.densities(name, parts, n))
         except ValueError as exc:  # the oracle refused something the checks above let through
@@ -912,18 +1073,23 @@ def create_app(worker: OracleWorker) -> FastAPI:
         return Response(state["describe"][scenario_of(scenario)[0]], media_type="application/json")
 
     @route("POST", "/scenarios/{scenario}/densities", summary="Per-face densities of a batch of views",
-              responses=_ERRORS, openapi_extra=_body_doc(DensitiesRequest))
+              responses={200: {"description": "JSON, or with `format: binary` the raw little-endian float32 rows",
+                               "content": {"application/octet-stream": {}}}, **_ERRORS},
+              openapi_extra=_body_doc(DensitiesRequest))
     async def densities(scenario: str, request: Request) -> Response:
         """Answers ``views[g]`` as an ``(n_g, n_faces)`` array and ``queries`` as ``(n, n_faces)``, px/m^2."""
         scenario, sc = scenario_of(scenario)
         body: DensitiesRequest = await _parse(request, DensitiesRequest)
-        sizes = [g.n for g in body.views]
+        sizes = check_counts(body.views, len(body.queries))
         total = sum(sizes) + len(body.queries)
-        if total > MAX_QUERIES:
-            raise RequestError(413, "views", f"{total} views in one request, the limit is {MAX_QUERIES}")
         parts, _ = group_parts(sc, body.views)
         parts += query_parts(sc, body.queries, sum(sizes))
         out = await answer(scenario, parts, total)
+        if body.format == "binary":
+            out = np.ascontiguousarray(out, dtype="<f4")
+            return Response(memoryview(out.reshape(-1).view(np.uint8)), media_type="application/octet-stream", headers={
+                "X-Scenario": scenario, "X-N-Faces": str(out.shape[1]),
+                "X-Views-Rows": ",".join(map(str, sizes)), "X-Queries-Rows": str(len(body.queries))})
         bounds = np.cumsum([0] + sizes)
         return _json({"scenario": scenario, "n_faces": out.shape[1],
                       "views": [_encode_array(out[a:b], body.format) for a, b in zip(bounds[:-1], bounds[1:])],
@@ -937,10 +1103,8 @@ def create_app(worker: OracleWorker) -> FastAPI:
         view's own gain on top of p (paper eqs. view_reward and sequential)."""
         scenario, sc = scenario_of(scenario)
         body: ViewRewardRequest = await _parse(request, ViewRewardRequest)
-        sizes = [g.n for g in body.views]
+        sizes = check_counts(body.views)
         total = sum(sizes)
-        if total > MAX_QUERIES:
-            raise RequestError(413, "views", f"{total} views in one request, the limit is {MAX_QUERIES}")
         n_faces = len(_faces(worker, scenario)[0])
         if body.prior is None:
             prior = np.zeros((sc.horizon, n_faces))

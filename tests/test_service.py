@@ -147,9 +147,12 @@ def test_describe_gives_faces_with_actor_and_area_robots_cameras_horizon_grid_an
         assert d["limits"]["max_queries_per_request"] == service.MAX_QUERIES
 
 
-@pytest.mark.parametrize("fmt", ["json", "base64"])
-def test_discrete_densities_over_http_are_bit_equal_to_the_in_process_oracle(server, reference, fmt):
-    client = OracleClient(server.url, "split", format=fmt)
+FORMS = [("json", "json"), ("base64", "json"), ("base64", "binary"), ("binary", "binary"), ("binary", "json")]
+
+
+@pytest.mark.parametrize("fmt,rows", FORMS, ids=[f"{f}-answers-{r}-rows" for f, r in FORMS])
+def test_discrete_densities_over_http_are_bit_equal_to_the_in_process_oracle(server, reference, fmt, rows):
+    client = OracleClient(server.url, "split", format=fmt, rows=rows)
     sc = server.scenarios["split"]
     for robot in range(sc.n_robots):
         states = _states(sc, 200, seed=robot)
@@ -165,9 +168,9 @@ def test_discrete_densities_over_http_are_bit_equal_to_the_in_process_oracle(ser
                           _bits(reference["corridor"].densities(1, states)))
 
 
-@pytest.mark.parametrize("fmt", ["json", "base64"])
-def test_continuous_densities_over_http_are_bit_equal_for_robot_and_inline_cameras(server, reference, fmt):
-    client = OracleClient(server.url, "split", format=fmt)
+@pytest.mark.parametrize("fmt,rows", FORMS, ids=[f"{f}-answers-{r}-rows" for f, r in FORMS])
+def test_continuous_densities_over_http_are_bit_equal_for_robot_and_inline_cameras(server, reference, fmt, rows):
+    client = OracleClient(server.url, "split", format=fmt, rows=rows)
     sc = server.scenarios["split"]
     rows = _poses_near_actors(sc, 120, seed=3)
     inline = Camera(focal=2000.0, width=4000, height=3000, tilt=1.3, render_scale=0.1)
@@ -249,9 +252,109 @@ def test_image_is_the_png_of_the_in_process_renderers_first_person_view(server, 
     assert png.startswith(b"\x89PNG") and np.array_equal(decode_png(png), got)
 
 
+def test_binary_rows_and_binary_answers_on_the_wire(server, reference):
+    """The documented forms by hand: int32 / float64 base64 rows in, raw float32 rows out."""
+    import base64 as b64
+
+    sc = server.scenarios["split"]
+    states = _states(sc, 20, seed=31)
+    rows = _poses_near_actors(sc, 9, seed=32)
+    body = {"views": [{"robot": 2, "states": {"dtype": "int32", "shape": list(states.shape),
+                                              "base64": b64.b64encode(states.astype("<i4").tobytes()).decode()}},
+                      {"camera": 1, "poses": {"dtype": "float64", "shape": [len(rows), 5],
+                                              "base64": b64.b64encode(rows.astype("<f8").tobytes()).decode()}},
+                      {"robot": 0, "states": []}],
+            "queries": [{"robot": 1, "x": 15, "y": 1, "heading": 0, "t": 0}], "format": "binary"}
+    conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=60)
+    try:
+        conn.request("POST", D, body=json.dumps(body), headers={"Content-Type": "application/json"})
+        resp = conn.getresponse()
+        data = resp.read()
+        assert resp.status == 200 and resp.getheader("Content-Type") == "application/octet-stream"
+        f = int(resp.getheader("X-N-Faces"))
+        assert resp.getheader("X-Views-Rows") == f"{len(states)},{len(rows)},0"
+        assert resp.getheader("X-Queries-Rows") == "1"
+    finally:
+        conn.close()
+    got = np.frombuffer(data, dtype="<f4").reshape(-1, f)
+    oracle = reference["split"]
+    ref = np.concatenate([oracle.densities(2, states), _local_poses(oracle, 1, rows),
+                          oracle.densities(1, np.array([[15, 1, 0, 0]]))])
+    assert np.array_equal(_bits(got), _bits(ref))
+    # the same groups in view-reward (binary rows; the answer stays JSON)
+    del body["queries"], body["format"]
+    status, res = _post(server.port, R, body)
+    assert status == 200 and len(res["view_gains"]) == 3 and len(res["view_gains"][1]) == len(rows)
+
+
+def test_warm_discrete_states_are_answered_without_the_worker_queue_and_equal_the_oracle(server, reference):
+    sc = server.scenarios["split"]
+    states = _states(sc, 300, seed=41)
+    client = OracleClient(server.url, "split")
+    first = client.densities(3, states)  # cold (or partly): through the worker
+    before = client.health()["worker"]
+    again = client.densities(3, states)  # all in memory: looked up on the event loop
+    after = client.health()["worker"]
+    assert after["cached_jobs"] - before["cached_jobs"] == 1
+    assert after["batches"] == before["batches"] and after["jobs"] - before["jobs"] == 1
+    ref = reference["split"].densities(3, states)
+    assert np.array_equal(_bits(first), _bits(ref)) and np.array_equal(_bits(again), _bits(ref))
+    # a request with one unknown state goes to the worker, whole
+    cold = Camera(focal=2400.0, width=4000, height=3000, tilt=1.33, render_scale=0.1)
+    views, _ = client.query([StateViews(states[:5], robot=3), StateViews(states[:5], camera=cold)])
+    assert client.health()["worker"]["cached_jobs"] == after["cached_jobs"]
+    assert np.array_equal(_bits(views[1]), _bits(reference["split"].densities(cold, states[:5])))
+
+
 # ----------------------------------------------------------------------------------------------
 # concurrency and coalescing
 # ----------------------------------------------------------------------------------------------
+
+
+def test_warm_lookups_on_the_event_loop_race_cold_renders_on_the_worker_and_all_answers_are_right(server, reference):
+    """Warm discrete-state requests (answered on the event loop under the oracle lock) while other
+    clients make the worker render new states, poses and inline cameras (writing the same memo)."""
+    sc = server.scenarios["split"]
+    warm = _states(sc, 200, seed=51)
+    server.client.densities(0, warm)  # now in memory
+    cams = [Camera(focal=2000.0 + 37 * k, width=4000, height=3000, tilt=1.25, render_scale=0.1) for k in range(3)]
+    jobs = []  # (kind, camera, rows, expected)
+    rng = np.random.default_rng(52)
+    for i in range(12):
+        sel = warm[rng.permutation(len(warm))[:150]]
+        jobs.append(("states", 0, sel, reference["split"].densities(0, sel)))
+    for k, cam in enumerate(cams):
+        st = _states(sc, 60, seed=60 + k)
+        jobs.append(("states", cam, st, reference["split"].densities(cam, st)))
+        rows = _poses_near_actors(sc, 40, seed=70 + k)
+        jobs.append(("poses", cam, rows, _local_poses(reference["split"], cam, rows)))
+    rng.shuffle(jobs)
+    before = server.client.health()["worker"]
+    results: dict[int, np.ndarray] = {}
+    errors: list[BaseException] = []
+
+    def run(lane: int) -> None:
+        client = OracleClient(server.url, "split", timeout=60)
+        try:
+            for i in range(lane, len(jobs), 4):
+                kind, cam, rows, _ = jobs[i]
+                results[i] = client.densities(cam, rows) if kind == "states" else client.densities_at(cam, rows)
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+        finally:
+            client.close()
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(120)
+    assert not errors and not any(th.is_alive() for th in threads)
+    for i, (_, _, _, expected) in enumerate(jobs):
+        assert np.array_equal(_bits(results[i]), _bits(expected)), i
+    after = server.client.health()["worker"]
+    assert after["jobs"] - before["jobs"] == len(jobs) and after["failed_jobs"] == before["failed_jobs"]
+    assert after["cached_jobs"] > before["cached_jobs"]
 
 
 def test_six_concurrent_clients_times_ten_requests_all_get_correct_answers_and_none_is_lost(server, reference):
@@ -332,6 +435,12 @@ def test_a_full_queue_refuses_new_jobs_with_503_instead_of_growing(server):
 # bad input
 # ----------------------------------------------------------------------------------------------
 
+def _b64(rows: list, dtype: str) -> str:
+    import base64 as b64
+
+    return b64.b64encode(np.array(rows, dtype=dtype).tobytes()).decode()
+
+
 D = "/scenarios/split/densities"
 R = "/scenarios/split/view-reward"
 I = "/scenarios/split/image"
@@ -388,6 +497,37 @@ BAD = [
     ("prior-wrong-shape", R, '{"views": [{"robot": 0, "states": [' + _OK_ROW + ']}], "prior": [[1, 2]]}', 422, "prior"),
     ("prior-negative", R, json.dumps({"views": [], "prior": [[-1.0] + [0.0] * 23] * 15}), 422, "prior[0][0]"),
     ("prior-nan", R, '{"views": [], "prior": [[NaN]]}', 422, "prior[0][0]"),
+    # the binary row forms
+    ("binary-bad-base64", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [1, 4], '
+     '"base64": "!!!!"}}]}', 422, "views[0].states.base64"),
+    ("binary-bad-padding", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [1, 4], '
+     '"base64": "AAAAAAA"}}]}', 422, "views[0].states.base64"),
+    ("binary-wrong-length", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [2, 4], '
+     '"base64": "' + _b64([[15, 1, 0, 0]], "<i4") + '"}}]}', 422, "views[0].states.base64"),
+    ("binary-wrong-dtype", D, '{"views": [{"robot": 0, "states": {"dtype": "float64", "shape": [1, 4], '
+     '"base64": "' + _b64([[15, 1, 0, 0]], "<f8") + '"}}]}', 422, "views[0].states.dtype"),
+    ("binary-wrong-columns", D, '{"views": [{"robot": 0, "poses": {"dtype": "float64", "shape": [1, 4], '
+     '"base64": "' + _b64([[1, 2, 5, 0]], "<f8") + '"}}]}', 422, "views[0].poses.shape[1]"),
+    ("binary-missing-shape", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "base64": ""}}]}', 422,
+     "views[0].states.shape"),
+    ("binary-nan", D, '{"views": [{"robot": 0, "poses": {"dtype": "float64", "shape": [2, 5], '
+     '"base64": "' + _b64([[1, 2, 5, 0, 0], [1, float("nan"), 5, 0, 0]], "<f8") + '"}}]}', 422,
+     "views[0].poses[1][1]"),
+    ("binary-infinity", D, '{"views": [{"robot": 0, "poses": {"dtype": "float64", "shape": [1, 5], '
+     '"base64": "' + _b64([[1, 2, 5, float("inf"), 0]], "<f8") + '"}}]}', 422, "views[0].poses[0][3]"),
+    ("binary-t-not-integer", D, '{"views": [{"robot": 0, "poses": {"dtype": "float64", "shape": [1, 5], '
+     '"base64": "' + _b64([[1, 2, 5, 0, 0.5]], "<f8") + '"}}]}', 422, "views[0].poses[0][4]"),
+    ("binary-state-off-the-map", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [2, 4], '
+     '"base64": "' + _b64([[15, 1, 0, 0], [15, 30, 0, 0]], "<i4") + '"}}]}', 422, "views[0].states[1][1]"),
+    ("binary-t-out-of-range", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [1, 4], '
+     '"base64": "' + _b64([[15, 1, 0, -1]], "<i4") + '"}}]}', 422, "views[0].states[0][3]"),
+    ("binary-pose-too-high", R, '{"views": [{"robot": 0, "poses": {"dtype": "float64", "shape": [1, 5], '
+     '"base64": "' + _b64([[1, 2, 5000, 0, 0]], "<f8") + '"}}]}', 422, "views[0].poses[0][2]"),
+    ("binary-over-the-limit", D, '{"views": [{"robot": 0, "states": {"dtype": "int32", "shape": [4097, 4], '
+     '"base64": "' + _b64([[15, 1, 0, 0]] * 4097, "<i4") + '"}}]}', 413, "views[0].states"),
+    ("binary-groups-over-the-limit", D, json.dumps({"views": [{"robot": 0, "states": {
+        "dtype": "int32", "shape": [2100, 4], "base64": _b64([[15, 1, 0, 0]] * 2100, "<i4")}}] * 2}), 413, "views"),
+    ("bad-format-reward", R, '{"views": [], "format": "binary"}', 422, "format"),
     ("image-missing-t", I, '{"robot": 0, "state": [15, 1, 0]}', 422, "t"),
     ("image-state-and-pose", I, '{"robot": 0, "state": [15, 1, 0], "pose": [1, 2, 5, 0], "t": 0}', 422, "body"),
     ("image-too-large", I, '{"robot": 0, "state": [15, 1, 0], "t": 0, "scale": 8}', 422, "scale"),

@@ -38,26 +38,33 @@ def cull_views(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], near
     n = len(mvp)
     width, height = size
     hom = np.concatenate([corners, np.ones(corners.shape[:-1] + (1,))], axis=-1)  # (A, 8, 4)
-    clip = np.einsum("nij,akj->naki", mvp, hom)  # (n, A, 8, 4)
+    clip = np.matmul(hom[None], np.transpose(mvp, (0, 2, 1))[:, None])  # (n, A, 8, 4)
     w = clip[..., 3]
     near_eps = near * (1.0 - 1e-6)
     d = w - near_eps
     front = d > 0  # (n, A, 8)
 
+    big = np.inf
     with np.errstate(divide="ignore", invalid="ignore"):
         ndc = clip[..., :2] / w[..., None]  # (n, A, 8, 2)
-        p, q = clip[:, :, _EDGES[:, 0]], clip[:, :, _EDGES[:, 1]]  # (n, A, 12, 4)
-        dp, dq = d[:, :, _EDGES[:, 0]], d[:, :, _EDGES[:, 1]]
+    ndc = np.where(front[..., None], ndc, np.nan)
+    lo = np.fmin.reduce(ndc, axis=2)  # (n, A, 2): nan only where no corner is in front
+    hi = np.fmax.reduce(ndc, axis=2)
+    # Boxes crossing the near plane: their edges' crossing points bound the visible part too.
+    # Few views have one, so the 12 edges are computed for those (view, actor) pairs only.
+    mixed = front.any(axis=2) & ~front.all(axis=2)  # (n, A)
+    if mixed.any():
+        c, dd = clip[mixed], d[mixed]  # (m, 8, 4), (m, 8)
+        p, q = c[:, _EDGES[:, 0]], c[:, _EDGES[:, 1]]  # (m, 12, 4)
+        dp, dq = dd[:, _EDGES[:, 0]], dd[:, _EDGES[:, 1]]
         crossing = (dp > 0) != (dq > 0)
-        s = dp / (dp - dq)
-        x = p + s[..., None] * (q - p)
-        ndc_edge = x[..., :2] / x[..., 3:4]  # (n, A, 12, 2)
-
-    pts = np.concatenate([ndc, ndc_edge], axis=2)  # (n, A, 20, 2)
-    ok = np.concatenate([front, crossing], axis=2)  # (n, A, 20)
-    big = np.inf
-    lo = np.where(ok[..., None], pts, big).min(axis=2)  # (n, A, 2)
-    hi = np.where(ok[..., None], pts, -big).max(axis=2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = p + (dp / (dp - dq))[..., None] * (q - p)
+            e = np.where(crossing[..., None], x[..., :2] / x[..., 3:4], np.nan)  # (m, 12, 2)
+        lo[mixed] = np.fmin(lo[mixed], np.fmin.reduce(e, axis=1))
+        hi[mixed] = np.fmax(hi[mixed], np.fmax.reduce(e, axis=1))
+    lo = np.where(np.isnan(lo), big, lo)
+    hi = np.where(np.isnan(hi), -big, hi)
     actor_vis = front.any(axis=2) & (hi[..., 0] >= -1) & (lo[..., 0] <= 1) & (hi[..., 1] >= -1) & (lo[..., 1] <= 1)
 
     sz = np.array([width, height], dtype=np.float64)
