@@ -311,6 +311,28 @@ def test_warm_discrete_states_are_answered_without_the_worker_queue_and_equal_th
 # ----------------------------------------------------------------------------------------------
 
 
+def _run_clients(server, work, n: int, timeout: float) -> None:
+    """Run ``work(client, k)`` for k in 0..n-1, each on its own thread with its own client; fail
+    the test on any exception or any thread still running after ``timeout`` seconds."""
+    errors: list[BaseException] = []
+
+    def run(k: int) -> None:
+        client = OracleClient(server.url, "split", timeout=60)
+        try:
+            work(client, k)
+        except BaseException as exc:  # reported below
+            errors.append(exc)
+        finally:
+            client.close()
+
+    threads = [threading.Thread(target=run, args=(k,)) for k in range(n)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join(timeout)
+    assert not errors and not any(th.is_alive() for th in threads), errors
+
+
 def test_warm_lookups_on_the_event_loop_race_cold_renders_on_the_worker_and_all_answers_are_right(server, reference):
     """Warm discrete-state requests (answered on the event loop under the oracle lock) while other
     clients make the worker render new states, poses and inline cameras (writing the same memo)."""
@@ -331,25 +353,13 @@ def test_warm_lookups_on_the_event_loop_race_cold_renders_on_the_worker_and_all_
     rng.shuffle(jobs)
     before = server.client.health()["worker"]
     results: dict[int, np.ndarray] = {}
-    errors: list[BaseException] = []
 
-    def run(lane: int) -> None:
-        client = OracleClient(server.url, "split", timeout=60)
-        try:
-            for i in range(lane, len(jobs), 4):
-                kind, cam, rows, _ = jobs[i]
-                results[i] = client.densities(cam, rows) if kind == "states" else client.densities_at(cam, rows)
-        except BaseException as exc:  # reported below
-            errors.append(exc)
-        finally:
-            client.close()
+    def run(client: OracleClient, lane: int) -> None:
+        for i in range(lane, len(jobs), 4):
+            kind, cam, rows, _ = jobs[i]
+            results[i] = client.densities(cam, rows) if kind == "states" else client.densities_at(cam, rows)
 
-    threads = [threading.Thread(target=run, args=(k,)) for k in range(4)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join(120)
-    assert not errors and not any(th.is_alive() for th in threads)
+    _run_clients(server, run, 4, timeout=120)
     for i, (_, _, _, expected) in enumerate(jobs):
         assert np.array_equal(_bits(results[i]), _bits(expected)), i
     after = server.client.health()["worker"]
@@ -367,24 +377,12 @@ def test_six_concurrent_clients_times_ten_requests_all_get_correct_answers_and_n
     expected = [[reference["split"].densities(r, s) for r, s in plan] for plan in plans]
     before = server.client.health()["worker"]
     results: list[list] = [[None] * 10 for _ in range(6)]
-    errors: list[BaseException] = []
 
-    def run(k: int) -> None:
-        client = OracleClient(server.url, "split", timeout=60)
-        try:
-            for i, (robot, states) in enumerate(plans[k]):
-                results[k][i] = client.densities(robot, states)
-        except BaseException as exc:  # reported below
-            errors.append(exc)
-        finally:
-            client.close()
+    def run(client: OracleClient, k: int) -> None:
+        for i, (robot, states) in enumerate(plans[k]):
+            results[k][i] = client.densities(robot, states)
 
-    threads = [threading.Thread(target=run, args=(k,)) for k in range(6)]
-    for th in threads:
-        th.start()
-    for th in threads:
-        th.join(60)
-    assert not errors and not any(th.is_alive() for th in threads)
+    _run_clients(server, run, 6, timeout=60)
     for k in range(6):
         for i in range(10):
             assert np.array_equal(_bits(results[k][i]), _bits(expected[k][i]))
