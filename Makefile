@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install test bench demo reproduce wheel docker
+.PHONY: help install lint test bench demo reproduce wheel docker
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -17,6 +17,10 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --upgrade pip
 	$(BIN)/python -m pip install -e '.[dev]'
 	touch $(STAMP)
+
+lint: $(STAMP) ## ruff (style, imports, bugbear) and mypy (types), as configured in pyproject.toml
+	$(BIN)/ruff check greedy_perspectives tests
+	$(BIN)/mypy greedy_perspectives
 
 test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
 	$(BIN)/python -m pytest

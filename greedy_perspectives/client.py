@@ -1,14 +1,24 @@
 """A small typed client of the reward-oracle service (``greedy-perspectives serve``; docs/service.md).
 
-Standard library only (``http.client``, ``json``) plus numpy, so a planner can use the oracle
-without the renderer or GL. The calls mirror :class:`~greedy_perspectives.oracle.RewardOracle`:
+Standard library (``http.client``, ``json``), numpy and :mod:`greedy_perspectives.wire` only (orjson
+is used when installed), so a planner can use the oracle without the renderer, GL or YAML:
+``import greedy_perspectives.client`` loads none of them. The calls mirror
+:class:`~greedy_perspectives.oracle.RewardOracle`:
 
+- :class:`OracleClient` implements :class:`~greedy_perspectives.oracle.DensityOracle` for its
+  default scenario (``n_faces``, ``face_areas``, ``face_actor``, ``stats``, ``densities``,
+  ``densities_at``), so ``plan(name, scenario, OracleClient(url, name))`` runs any planner
+  against a remote ``serve`` process and gives the in-process plan bit for bit;
 - :meth:`OracleClient.densities` ``(robot, states (n, 4) x, y, heading, t)`` and
-  :meth:`OracleClient.densities_at` ``(camera, poses (n, 4) x, y, z, yaw, t)`` return
-  ``(n, n_faces) float32`` px/m^2, bit-equal to the in-process oracle's;
+  :meth:`OracleClient.densities_at` ``(camera, poses (n, 4) x, y, z, yaw at t, or (n, 5) rows)``
+  return ``(n, n_faces) float32`` px/m^2, bit-equal to the in-process oracle's; batches larger
+  than the service's ``max_queries_per_request`` are sent as several requests (in order);
 - :meth:`OracleClient.view_reward` and :meth:`OracleClient.marginal_gain` evaluate a set of views
   (:class:`StateViews` / :class:`PoseViews`) on the server, optionally on top of prior coverage;
 - :meth:`OracleClient.describe` and :meth:`OracleClient.image` give the scenario and a rendered view.
+
+``inside``: the service answers what a camera inside an obstacle sees as ``blind`` (nothing, the
+in-process default) and has no other mode, so any other value raises ``ValueError``.
 
 Every refusal raises :class:`ServiceError` carrying the HTTP status, the field and the message.
 One client may be shared by threads: each thread keeps its own keep-alive connection.
@@ -16,27 +26,43 @@ One client may be shared by threads: each thread keeps its own keep-alive connec
 
 from __future__ import annotations
 
-import base64
 import http.client
 import json
 import socket
-import struct
 import threading
-import zlib
-from dataclasses import dataclass, fields, is_dataclass
-from typing import Any, Mapping, Sequence, Union
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 from urllib.parse import urlsplit
 
 import numpy as np
 
-__all__ = ["OracleClient", "ServiceError", "StateViews", "PoseViews", "ViewReward", "decode_png"]
+from .wire import (
+    DEFAULT_URL,
+    H_N_FACES,
+    H_VIEWS_ROWS,
+    CameraLike,
+    PoseViews,
+    StateViews,
+    ViewReward,
+    Views,
+    camera_json,
+    decode_answer,
+    decode_binary,
+    decode_png,
+    split_rows,
+)
 
-CameraLike = Union[int, Mapping[str, Any], Any]  # a robot index, a mapping, or a scenario.Camera
+__all__ = ["OracleClient", "ServiceError", "StateViews", "PoseViews", "ViewReward", "ClientStats", "FaceArray",
+           "decode_png", "CameraLike"]
+
+_camera_json = camera_json  # the name before the codec moved to wire
 
 try:  # optional (the service extra has it): encodes numpy rows ten times faster than json
     import orjson as _orjson
 except ImportError:  # pragma: no cover - the stdlib path below
-    _orjson = None
+    _orjson = None  # type: ignore[assignment]
 
 
 def _default(obj: Any) -> Any:
@@ -58,7 +84,7 @@ def dumps(obj: Any) -> bytes:
     return json.dumps(obj, default=_default).encode()
 
 
-def loads(data: bytes) -> Any:
+def loads(data: bytes | bytearray) -> Any:
     return _orjson.loads(data) if _orjson is not None else json.loads(data)
 
 
@@ -70,142 +96,61 @@ class ServiceError(Exception):
         self.status, self.field, self.message = status, field, message
 
 
-def _camera_json(camera: CameraLike) -> Any:
-    """A robot index stays an int; a :class:`~greedy_perspectives.scenario.Camera` or a mapping
-    becomes the inline camera object."""
-    if isinstance(camera, (int, np.integer)) and not isinstance(camera, bool):
-        return int(camera)
-    if is_dataclass(camera):
-        return {f.name: getattr(camera, f.name) for f in fields(camera)}
-    if isinstance(camera, Mapping):
-        return {k: v for k, v in camera.items() if k != "render_size"}
-    raise TypeError(f"camera must be a robot index, a Camera or a mapping, got {camera!r}")
+def _check_inside(inside: str) -> None:
+    if inside != "blind":
+        raise ValueError(f"inside must be 'blind' over HTTP (the service has no other mode), got {inside!r}; "
+                         f"use an in-process RewardOracle for {inside!r}")
 
 
-@dataclass(frozen=True)
-class StateViews:
-    """Views of ``robot`` (an index) or ``camera`` from discrete states ``(n, 4)`` x, y, heading, t."""
+@dataclass
+class ClientStats:
+    """The client's counters, with :class:`~greedy_perspectives.oracle.OracleStats`' names.
 
-    states: Any
-    robot: int | None = None
-    camera: CameraLike | None = None
+    ``misses``: views whose densities the service answered (the client keeps no cache, and cannot
+    tell which of them the service rendered: its own counters are in :meth:`OracleClient.health`);
+    ``hits``: always 0; ``render_seconds``: wall seconds spent waiting for density answers (HTTP
+    round trips included), what a planner's ``render`` timing then measures; ``render_calls``:
+    density requests sent. ``disk_loaded`` and ``corrupt_chunks`` stay empty (the service's)."""
 
-    def to_json(self, binary: bool = False) -> dict:
-        """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
-        little-endian int32 (the fast form; values outside int32 go as JSON, for the server to name)."""
-        a = np.asarray(self.states)
-        if a.size and not np.issubdtype(a.dtype, np.integer):
-            raise ValueError(f"states must be integers x, y, heading, t; got dtype {a.dtype}")
-        rows = a.reshape(-1, 4)
-        who = {"robot": int(self.robot)} if self.robot is not None else {"camera": _camera_json(self.camera)}
-        if binary and (not rows.size or (rows.min() >= -2 ** 31 and rows.max() < 2 ** 31)):
-            return {**who, "states": _binary(rows, "<i4", "int32")}
-        return {**who, "states": np.ascontiguousarray(rows, dtype=np.int64)}
+    hits: int = 0
+    misses: int = 0
+    disk_loaded: int = 0
+    render_calls: int = 0
+    render_seconds: float = 0.0
+    corrupt_chunks: list[str] = field(default_factory=list)
 
-
-@dataclass(frozen=True)
-class PoseViews:
-    """Views of ``camera`` (a robot index, a Camera or a mapping) from continuous poses ``(n, 5)``
-    x, y, z, yaw, t (or ``(n, 4)`` poses with one step ``t``)."""
-
-    poses: Any
-    camera: CameraLike = 0
-    t: int | None = None
-
-    def array(self) -> np.ndarray:
-        """``(n, 5) float64`` rows x, y, z, yaw, t (t checked to be integers)."""
-        p = np.asarray(self.poses, dtype=np.float64)
-        p = p.reshape(-1, p.shape[-1] if p.ndim else 1)
-        if self.t is not None:
-            if p.shape[1] != 4:
-                raise ValueError(f"with t, poses must be (n, 4) x, y, z, yaw; got shape {p.shape}")
-            return np.concatenate([p, np.full((len(p), 1), float(int(self.t)))], axis=1)
-        if p.shape[1] != 5:
-            raise ValueError(f"poses must be (n, 5) x, y, z, yaw, t (or give t); got shape {p.shape}")
-        if not np.array_equal(p[:, 4].astype(np.int64), p[:, 4]):
-            raise ValueError("poses: the time step column must hold integers")
-        return p
-
-    def rows(self) -> list:
-        p = np.asarray(self.poses, dtype=np.float64)
-        p = p.reshape(-1, p.shape[-1] if p.ndim else 1)
-        if self.t is not None:
-            if p.shape[1] != 4:
-                raise ValueError(f"with t, poses must be (n, 4) x, y, z, yaw; got shape {p.shape}")
-            steps = np.full(len(p), int(self.t), dtype=np.int64)
-        else:
-            if p.shape[1] != 5:
-                raise ValueError(f"poses must be (n, 5) x, y, z, yaw, t (or give t); got shape {p.shape}")
-            steps = p[:, 4].astype(np.int64)
-            if not np.array_equal(steps, p[:, 4]):
-                raise ValueError("poses: the time step column must hold integers")
-        # an object array keeps x, y, z, yaw floats and t an integer in JSON
-        out = np.empty((len(p), 5), dtype=object)
-        out[:, :4] = p[:, :4]
-        out[:, 4] = steps
-        return out.tolist()
-
-    def to_json(self, binary: bool = False) -> dict:
-        """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
-        little-endian float64 ``(n, 5)`` (the fast form; exact, NaN included for the server to name)."""
-        if binary:
-            return {"camera": _camera_json(self.camera), "poses": _binary(self.array(), "<f8", "float64")}
-        return {"camera": _camera_json(self.camera), "poses": self.rows()}
+    def as_dict(self) -> dict[str, Any]:
+        return {"hits": self.hits, "misses": self.misses, "disk_loaded": self.disk_loaded,
+                "render_calls": self.render_calls, "render_seconds": round(self.render_seconds, 6),
+                "corrupt_chunks": len(self.corrupt_chunks)}
 
 
-Views = Union[StateViews, PoseViews]
+class FaceArray(np.ndarray):
+    """A face array of the client's default scenario (``client.face_areas``, the
+    :class:`~greedy_perspectives.oracle.DensityOracle` property) that can also be called as the
+    method it used to be: ``client.face_areas(scenario)`` gives that scenario's (a plain array).
+    Arithmetic on it gives plain arrays."""
 
+    _client: OracleClient | None
+    _key: str
 
-def _binary(rows: np.ndarray, dtype: str, name: str) -> dict:
-    """The service's binary array object: ``{"dtype", "shape", "base64"}`` of little-endian rows."""
-    a = np.ascontiguousarray(rows, dtype=dtype)
-    return {"dtype": name, "shape": list(a.shape), "base64": base64.b64encode(a.data).decode("ascii")}
+    @classmethod
+    def make(cls, values: np.ndarray, client: OracleClient, key: str) -> FaceArray:
+        out = np.asarray(values).view(cls)
+        out._client, out._key = client, key
+        return out
 
+    def __array_finalize__(self, obj: Any) -> None:
+        self._client = getattr(obj, "_client", None)
+        self._key = getattr(obj, "_key", "")
 
-@dataclass(frozen=True)
-class ViewReward:
-    """The answer of :meth:`OracleClient.view_reward` (paper eqs. view_reward and sequential).
+    def __array_wrap__(self, array: Any, context: Any = None, return_scalar: bool = False) -> Any:
+        return array[()] if return_scalar else np.asarray(array)
 
-    ``coverage (horizon, n_faces)``: the views' summed densities per step; ``reward`` = sum of
-    ``step_rewards`` = sum_t sum_f sqrt(coverage); ``marginal_gain`` = sum of ``step_gains`` =
-    sum sqrt(prior + coverage) - sqrt(prior); ``view_gains[g][i]``: view i of group g alone on
-    top of the prior (its own reward when there is none)."""
-
-    reward: float
-    step_rewards: np.ndarray
-    marginal_gain: float
-    step_gains: np.ndarray
-    view_gains: list[np.ndarray]
-    coverage: np.ndarray
-
-
-def _decode_array(obj: Any, n_faces: int | None = None) -> np.ndarray:
-    if isinstance(obj, dict):
-        data = base64.b64decode(obj["base64"])
-        return np.frombuffer(data, dtype="<f4").reshape(obj["shape"]).astype(np.float32)
-    a = np.asarray(obj, dtype=np.float32)
-    return a.reshape(-1, n_faces) if n_faces is not None and a.size == 0 else a
-
-
-def decode_png(data: bytes) -> np.ndarray:
-    """``(height, width, 3) uint8`` of the service's PNGs (8-bit RGB, filter 0, as ``encode_png`` writes)."""
-    if data[:8] != b"\x89PNG\r\n\x1a\n":
-        raise ValueError("not a PNG")
-    pos, idat, w, h = 8, [], 0, 0
-    while pos < len(data):
-        (length,) = struct.unpack(">I", data[pos:pos + 4])
-        tag, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + length]
-        if tag == b"IHDR":
-            w, h, depth, colour = struct.unpack(">IIBB", body[:10])
-            if (depth, colour) != (8, 2):
-                raise ValueError("expected an 8-bit RGB PNG")
-        elif tag == b"IDAT":
-            idat.append(body)
-        pos += 12 + length
-    raw = np.frombuffer(zlib.decompress(b"".join(idat)), dtype=np.uint8).reshape(h, 1 + 3 * w)
-    if raw[:, 0].any():
-        raise ValueError("PNG row filters other than 0 are not supported")
-    return raw[:, 1:].reshape(h, w, 3).copy()
+    def __call__(self, scenario: str | None = None) -> np.ndarray:
+        if self._client is None:
+            raise TypeError("this face array is not bound to a client")
+        return self._client._faces(self._key, scenario)
 
 
 def _read(resp: http.client.HTTPResponse) -> bytes | bytearray:
@@ -241,15 +186,19 @@ class _TLSConnection(http.client.HTTPSConnection):
 
 FORMATS = ("binary", "base64", "json")
 ROWS = ("binary", "json")
+_RETRIED = (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError, http.client.CannotSendRequest,
+            http.client.BadStatusLine)
 
 
 class OracleClient:
     """Client of one service at ``url``; ``scenario`` is the default for every call (needed when
-    the service loads several). ``format``: how answers come back: ``binary`` (raw float32, the
-    fastest; ``view_reward`` then uses base64), ``base64`` (exact float32 inside JSON) or ``json``.
-    ``rows``: how view rows are sent: ``binary`` (base64 arrays, the fastest) or ``json`` arrays."""
+    the service loads several) and the scenario of the :class:`DensityOracle` members.
+    ``format``: how answers come back: ``binary`` (raw float32, the fastest; ``view_reward`` then
+    uses base64), ``base64`` (exact float32 inside JSON) or ``json``. ``rows``: how view rows are
+    sent: ``binary`` (base64 arrays, the fastest) or ``json`` arrays. ``timeout``: seconds per
+    request."""
 
-    def __init__(self, url: str = "http://127.0.0.1:8765", scenario: str | None = None, timeout: float = 300.0,
+    def __init__(self, url: str = DEFAULT_URL, scenario: str | None = None, timeout: float = 300.0,
                  format: str = "binary", rows: str = "binary"):
         parts = urlsplit(url if "://" in url else f"http://{url}")
         if parts.scheme not in ("http", "https") or not parts.hostname:
@@ -267,6 +216,8 @@ class OracleClient:
         self._scenario = scenario
         self._local = threading.local()
         self._described: dict[str, dict] = {}
+        self._stats = ClientStats()
+        self._stats_lock = threading.Lock()
 
     # -- HTTP -----------------------------------------------------------------------------------
 
@@ -285,7 +236,7 @@ class OracleClient:
             conn.close()
             self._local.conn = None
 
-    def __enter__(self) -> "OracleClient":
+    def __enter__(self) -> OracleClient:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -310,8 +261,7 @@ class OracleClient:
                 resp = conn.getresponse()
                 data = _read(resp)
                 break
-            except (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError,
-                    http.client.CannotSendRequest, http.client.BadStatusLine) as exc:
+            except _RETRIED as exc:
                 self.close()
                 if attempt:
                     raise ServiceError(0, "connection", f"connection to {self.url} failed: {exc}") from None
@@ -356,11 +306,32 @@ class OracleClient:
             self._described[name] = self._json("GET", f"/scenarios/{name}")
         return self._described[name]
 
-    def face_areas(self, scenario: str | None = None) -> np.ndarray:
-        return np.array([f["area"] for f in self.describe(scenario)["faces"]], dtype=np.float64)
+    def _faces(self, key: str, scenario: str | None = None) -> np.ndarray:
+        """``(n_faces,)`` of every face's ``key``: ``area`` float64 m^2 or ``actor`` int64."""
+        dtype = np.float64 if key == "area" else np.int64
+        return np.array([f[key] for f in self.describe(scenario)["faces"]], dtype=dtype)
 
-    def face_actor(self, scenario: str | None = None) -> np.ndarray:
-        return np.array([f["actor"] for f in self.describe(scenario)["faces"]], dtype=np.int64)
+    # -- the DensityOracle members (the default scenario) ---------------------------------------
+
+    @property
+    def n_faces(self) -> int:
+        """Number of actor faces of the default scenario (the width of every answer)."""
+        return int(self.describe()["n_faces"])
+
+    @property
+    def face_areas(self) -> FaceArray:
+        """``(n_faces,) float64`` m^2 of the default scenario; ``face_areas(scenario)`` for another."""
+        return FaceArray.make(self._faces("area"), self, "area")
+
+    @property
+    def face_actor(self) -> FaceArray:
+        """``(n_faces,) int64`` actor of each face; ``face_actor(scenario)`` for another scenario."""
+        return FaceArray.make(self._faces("actor"), self, "actor")
+
+    @property
+    def stats(self) -> ClientStats:
+        """This client's counters (see :class:`ClientStats` for what they mean over HTTP)."""
+        return self._stats
 
     # -- densities ------------------------------------------------------------------------------
 
@@ -370,31 +341,53 @@ class OracleClient:
         name = self.scenario(scenario)
         binary = self.rows == "binary"
         body = {"views": [v.to_json(binary) for v in views], "queries": list(queries), "format": self.format}
+        t0 = time.perf_counter()
         _, headers, data = self._request("POST", f"/scenarios/{name}/densities", body)
         if self.format != "binary":
             res = loads(data)
             f = int(res["n_faces"])
-            return [_decode_array(v, f) for v in res["views"]], _decode_array(res["queries"], f)
-        f = int(headers["X-N-Faces"])
-        sizes = [int(v) for v in headers.get("X-Views-Rows", "").split(",") if v]
-        out = np.frombuffer(data, dtype="<f4").reshape(-1, f)  # in place: data is a fresh bytearray
-        if out.dtype != np.float32:  # pragma: no cover - big-endian machines
-            out = out.astype(np.float32)
-        bounds = np.cumsum([0] + sizes)
-        return [out[a:b] for a, b in zip(bounds[:-1], bounds[1:])], out[bounds[-1]:]
+            out = [decode_answer(v, f) for v in res["views"]], decode_answer(res["queries"], f)
+        else:
+            sizes = [int(v) for v in headers.get(H_VIEWS_ROWS, "").split(",") if v]
+            out = split_rows(decode_binary(data, int(headers[H_N_FACES])), sizes)  # in place: a fresh bytearray
+        n = sum(len(v) for v in out[0]) + len(out[1])
+        with self._stats_lock:
+            self._stats.misses += n
+            self._stats.render_calls += 1
+            self._stats.render_seconds += time.perf_counter() - t0
+        return out
 
-    def densities(self, robot: int | CameraLike, states: Any, scenario: str | None = None) -> np.ndarray:
+    def _max_rows(self, scenario: str | None) -> int:
+        """Views the service takes in one request (its ``max_queries_per_request``)."""
+        return max(1, int(self.describe(scenario)["limits"]["max_queries_per_request"]))
+
+    def _chunked(self, make: Any, n: int, scenario: str | None) -> np.ndarray:
+        """``make(a, b)`` (the views of rows ``a..b-1``) answered in requests of at most
+        :meth:`_max_rows` rows, concatenated in order; one request when they fit."""
+        step = self._max_rows(scenario)
+        if n <= step:
+            return self.query([make(0, n)], scenario=scenario)[0][0]
+        return np.concatenate([self.query([make(a, min(a + step, n))], scenario=scenario)[0][0]
+                               for a in range(0, n, step)])
+
+    def densities(self, robot: int | CameraLike, states: Any, inside: str = "blind",
+                  scenario: str | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (or a Camera) from discrete
-        states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``."""
-        views = StateViews(states, robot=robot) if isinstance(robot, (int, np.integer)) else \
-            StateViews(states, camera=robot)
-        return self.query([views], scenario=scenario)[0][0]
+        states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``. ``inside``: only
+        ``"blind"`` (``ValueError`` otherwise)."""
+        _check_inside(inside)
+        rows = np.asarray(states).reshape(-1, 4)
+        who: dict[str, Any] = {"robot": robot} if isinstance(robot, (int, np.integer)) else {"camera": robot}
+        return self._chunked(lambda s, e: StateViews(rows[s:e], **who), len(rows), scenario)
 
-    def densities_at(self, camera: CameraLike, poses: Any, t: int | None = None,
+    def densities_at(self, camera: CameraLike, poses: Any, t: int | None = None, inside: str = "blind",
                      scenario: str | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index, a Camera or a mapping)
-        from poses ``(n, 4)`` x, y, z, yaw at step ``t`` (or ``(n, 5)`` rows with their own t)."""
-        return self.query([PoseViews(poses, camera, t)], scenario=scenario)[0][0]
+        from poses ``(n, 4)`` x, y, z, yaw at step ``t`` (or ``(n, 5)`` rows with their own t):
+        as ``RewardOracle.densities_at``. ``inside``: only ``"blind"`` (``ValueError`` otherwise)."""
+        _check_inside(inside)
+        rows = PoseViews(poses, camera, t).array()  # (n, 5) x, y, z, yaw, t
+        return self._chunked(lambda s, e: PoseViews(rows[s:e], camera), len(rows), scenario)
 
     # -- rewards --------------------------------------------------------------------------------
 
@@ -406,12 +399,7 @@ class OracleClient:
                                 "format": "base64" if self.format == "binary" else self.format}
         if prior is not None:
             body["prior"] = np.asarray(prior, dtype=np.float64).tolist()
-        r = self._json("POST", f"/scenarios/{name}/view-reward", body)
-        return ViewReward(reward=float(r["reward"]), step_rewards=np.asarray(r["step_rewards"], dtype=np.float64),
-                          marginal_gain=float(r["marginal_gain"]),
-                          step_gains=np.asarray(r["step_gains"], dtype=np.float64),
-                          view_gains=[np.asarray(g, dtype=np.float64) for g in r["view_gains"]],
-                          coverage=_decode_array(r["coverage"]).astype(np.float64))
+        return ViewReward.from_json(self._json("POST", f"/scenarios/{name}/view-reward", body))
 
     def marginal_gain(self, views: Sequence[Views], prior: Any, scenario: str | None = None) -> np.ndarray:
         """``(n,) float64`` gain of each view alone on top of ``prior (horizon, n_faces)`` (all
@@ -425,7 +413,7 @@ class OracleClient:
                   pose: Sequence[float] | None = None, scale: float = 1.0, scenario: str | None = None) -> bytes:
         """PNG bytes of the first-person view from a discrete ``state`` or a continuous ``pose``."""
         name = self.scenario(scenario)
-        body: dict[str, Any] = {"camera": _camera_json(camera), "t": int(t), "scale": float(scale)}
+        body: dict[str, Any] = {"camera": camera_json(camera), "t": int(t), "scale": float(scale)}
         if state is not None:
             body["state"] = [int(v) for v in state]
         if pose is not None:

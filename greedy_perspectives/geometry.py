@@ -37,6 +37,7 @@ class ActorMesh:
 
 
 def _triangle_areas(tri: np.ndarray) -> np.ndarray:
+    """``(n,) float64`` m^2 areas of triangles ``tri (n, 3, 3)`` (corners, m)."""
     return 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
 
 
@@ -132,18 +133,23 @@ class SceneGeometry:
 
     @property
     def n_faces(self) -> int:
+        """Number of actor faces, over all actors."""
         return len(self.face_areas)
 
     @property
     def n_actors(self) -> int:
+        """Number of actors."""
         return int(self.actor_corners.shape[1])
 
     @classmethod
-    def from_scenario(cls, scenario: Scenario) -> "SceneGeometry":
+    def from_scenario(cls, scenario: Scenario) -> SceneGeometry:
+        """The geometry of a scenario's world and actors."""
         return cls.build(scenario.world, scenario.actors)
 
     @classmethod
-    def build(cls, world: World, actors: tuple[Actor, ...] | list[Actor]) -> "SceneGeometry":
+    def build(cls, world: World, actors: tuple[Actor, ...] | list[Actor]) -> SceneGeometry:
+        """The geometry of ``world``'s height map and ``actors`` moved along their trajectories;
+        faces are numbered actor by actor, in the order of ``actors``. Arrays are read-only."""
         tris, tri_face, corners, areas, face_actor, names = [], [], [], [], [], []
         offset = 0
         for a_index, actor in enumerate(actors):
@@ -182,6 +188,7 @@ class SceneGeometry:
 
 
 def _ro(a: np.ndarray) -> np.ndarray:
+    """A C-contiguous, read-only copy (or view) of ``a``."""
     a = np.ascontiguousarray(a)
     a.flags.writeable = False
     return a

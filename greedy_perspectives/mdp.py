@@ -135,7 +135,7 @@ def _axis_slices(d: int, n: int) -> tuple[slice, slice]:
     return slice(min(-d, n), n), slice(0, max(n + d, 0))
 
 
-def _push(a: np.ndarray, dx: int, dy: int, fill) -> np.ndarray:
+def _push(a: np.ndarray, dx: int, dy: int, fill: float | bool) -> np.ndarray:
     """``out[x + dx, y + dy] = a[x, y]`` (forward shift); cells with no source get ``fill``."""
     out = np.full_like(a, fill)
     sx, tx = _axis_slices(dx, a.shape[0])
@@ -144,7 +144,7 @@ def _push(a: np.ndarray, dx: int, dy: int, fill) -> np.ndarray:
     return out
 
 
-def _pull(a: np.ndarray, dx: int, dy: int, fill) -> np.ndarray:
+def _pull(a: np.ndarray, dx: int, dy: int, fill: float | bool) -> np.ndarray:
     """``out[x, y] = a[x + dx, y + dy]`` (backward look-up); targets off the map give ``fill``."""
     return _push(a, -dx, -dy, fill)
 
@@ -175,35 +175,9 @@ def build(world: World, motion: MotionModel, start: tuple[int, int, int], horizo
     K = int(motion.headings)
     if K < 1:
         raise ValueError(f"motion.headings must be >= 1, got {K}")
-
-    T = world.horizon if horizon is None else horizon
-    if isinstance(T, bool) or not isinstance(T, (int, np.integer)):
-        raise ValueError(f"horizon must be an integer, got {T!r}")
-    T = int(T)
-    if T < 1:
-        raise ValueError(f"horizon must be >= 1, got {T}")
-
-    start_arr = np.asarray(start)
-    if start_arr.shape != (3,) or not np.issubdtype(start_arr.dtype, np.integer):
-        raise ValueError(f"start must be three integers (x, y, heading), got {start!r}")
-    sx, sy, sh = (int(v) for v in start_arr)
-    if not (0 <= sx < nx and 0 <= sy < ny):
-        raise ValueError(f"start cell ({sx}, {sy}) is off the map (x in 0..{nx - 1}, y in 0..{ny - 1})")
-    if blocked[sx, sy]:
-        raise ValueError(f"start cell ({sx}, {sy}) is blocked (height {world.height_map[sx, sy]:g} >= "
-                         f"flight altitude {world.flight_altitude:g})")
-    if not 0 <= sh < K:
-        raise ValueError(f"start heading {sh} out of range 0..{K - 1}")
-
-    free = np.broadcast_to(~blocked, (T, nx, ny)).copy()  # (T, nx, ny) bool
-    if reserved is not None:
-        reserved = np.asarray(reserved)
-        if reserved.shape != (T, nx, ny):
-            raise ValueError(f"reserved must have shape (T, nx, ny) = {(T, nx, ny)}, got {reserved.shape}")
-        if reserved.dtype != np.bool_:
-            raise ValueError(f"reserved must be a bool array, got dtype {reserved.dtype}")
-        free &= ~reserved
-    free[0, sx, sy] = True  # the start cell is always allowed at t = 0
+    T = _check_horizon(world.horizon if horizon is None else horizon)
+    sx, sy, sh = _check_start(world, blocked, K, start)
+    free = _free_cells(blocked, T, (sx, sy), reserved)
 
     moves = np.asarray(motion.translations(world.grid_size), dtype=np.int64).reshape(-1, 2)  # (n_moves, 2)
     turns = np.asarray(motion.heading_changes(), dtype=np.int64).reshape(-1)  # (n_turns,)
@@ -228,6 +202,49 @@ def build(world: World, motion: MotionModel, start: tuple[int, int, int], horizo
         turns=_readonly(turns),
         headings=K,
     )
+
+
+def _check_horizon(T: object) -> int:
+    """``T`` as an int >= 1, else ValueError."""
+    if isinstance(T, bool) or not isinstance(T, (int, np.integer)):
+        raise ValueError(f"horizon must be an integer, got {T!r}")
+    T = int(T)
+    if T < 1:
+        raise ValueError(f"horizon must be >= 1, got {T}")
+    return T
+
+
+def _check_start(world: World, blocked: np.ndarray, K: int, start: tuple[int, int, int]) -> tuple[int, int, int]:
+    """``start`` as ``(x, y, heading)`` ints on a free cell of the map, else ValueError."""
+    nx, ny = blocked.shape
+    start_arr = np.asarray(start)
+    if start_arr.shape != (3,) or not np.issubdtype(start_arr.dtype, np.integer):
+        raise ValueError(f"start must be three integers (x, y, heading), got {start!r}")
+    sx, sy, sh = (int(v) for v in start_arr)
+    if not (0 <= sx < nx and 0 <= sy < ny):
+        raise ValueError(f"start cell ({sx}, {sy}) is off the map (x in 0..{nx - 1}, y in 0..{ny - 1})")
+    if blocked[sx, sy]:
+        raise ValueError(f"start cell ({sx}, {sy}) is blocked (height {world.height_map[sx, sy]:g} >= "
+                         f"flight altitude {world.flight_altitude:g})")
+    if not 0 <= sh < K:
+        raise ValueError(f"start heading {sh} out of range 0..{K - 1}")
+    return sx, sy, sh
+
+
+def _free_cells(blocked: np.ndarray, T: int, start_cell: tuple[int, int], reserved: np.ndarray | None) -> np.ndarray:
+    """``(T, nx, ny) bool`` cells the robot may occupy: not blocked, not ``reserved`` (checked:
+    shape ``(T, nx, ny)``, dtype bool); the start cell always at ``t = 0``."""
+    nx, ny = blocked.shape
+    free = np.broadcast_to(~blocked, (T, nx, ny)).copy()  # (T, nx, ny) bool
+    if reserved is not None:
+        reserved = np.asarray(reserved)
+        if reserved.shape != (T, nx, ny):
+            raise ValueError(f"reserved must have shape (T, nx, ny) = {(T, nx, ny)}, got {reserved.shape}")
+        if reserved.dtype != np.bool_:
+            raise ValueError(f"reserved must be a bool array, got dtype {reserved.dtype}")
+        free &= ~reserved
+    free[0, start_cell[0], start_cell[1]] = True  # the start cell is always allowed at t = 0
+    return free
 
 
 # ----------------------------------------------------------------------------------------------
@@ -267,13 +284,28 @@ def solve(space: StateSpace, reward: np.ndarray, stationary_reward: float = 0.0,
     or when no feasible trajectory of ``T`` steps leaves the start.
     """
     reach = space.reachable  # (T, nx, ny, K) bool
-    T, nx, ny, K = reach.shape
+    T = reach.shape[0]
     actions = space.actions  # (n_actions, 3) int64, tie-break order
     stationary = _stationary_mask(actions, stationary_rule)  # (n_actions,) bool
-
     eps = float(stationary_reward)
     if not math.isfinite(eps):
         raise ValueError(f"stationary_reward must be finite, got {stationary_reward!r}")
+    reward = _check_reward(reward, reach)
+    bonus = np.where(stationary, eps, 0.0)  # (n_actions,) float64
+    values, policy = _backward(space, reward, bonus)
+
+    sx, sy, sh = space.start
+    value = float(values[0, sx, sy, sh])
+    if value == -np.inf:
+        raise ValueError(f"no feasible trajectory of {T} steps from the start state {space.start} "
+                         f"(every continuation is blocked or reserved)")
+    trajectory, taken = _follow(space, actions, policy)
+    values.flags.writeable = False
+    return Solution(trajectory=_readonly(trajectory), actions=_readonly(taken), value=value, values=values)
+
+
+def _check_reward(reward: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """``reward`` as float64 of ``reach``'s shape, finite on every reachable state, else ValueError."""
     reward = np.asarray(reward)
     if reward.shape != reach.shape:
         raise ValueError(f"reward must have shape (T, nx, ny, K) = {reach.shape}, got {reward.shape}")
@@ -282,14 +314,19 @@ def solve(space: StateSpace, reward: np.ndarray, stationary_reward: float = 0.0,
     reward = reward.astype(np.float64, copy=False)
     if not np.isfinite(reward[reach]).all():
         raise ValueError("reward must be finite on every reachable state")
+    return reward
 
-    bonus = np.where(stationary, eps, 0.0)  # (n_actions,) float64
+
+def _backward(space: StateSpace, reward: np.ndarray, bonus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Backward induction: ``values (T, nx, ny, K) float64`` (``-inf`` where unreachable or a dead
+    end) and ``policy (T-1, nx, ny, K) int64`` (the best action index, first maximum wins)."""
+    reach = space.reachable
+    T, nx, ny, K = reach.shape
     n_turns = len(space.turns)
-
     values = np.full((T, nx, ny, K), -np.inf, dtype=np.float64)  # (T, nx, ny, K) float64
     policy = np.zeros((max(T - 1, 0), nx, ny, K), dtype=np.int64)  # (T-1, nx, ny, K) action index
     values[T - 1] = np.where(reach[T - 1], reward[T - 1], -np.inf)
-    q = np.empty((len(actions), nx, ny, K), dtype=np.float64)  # (n_actions, nx, ny, K) float64
+    q = np.empty((len(bonus), nx, ny, K), dtype=np.float64)  # (n_actions, nx, ny, K) float64
     for t in range(T - 2, -1, -1):
         nxt = values[t + 1]  # -inf wherever the successor is unreachable (so invalid moves lose)
         for m, (dx, dy) in enumerate(space.moves):
@@ -302,22 +339,19 @@ def solve(space: StateSpace, reward: np.ndarray, stationary_reward: float = 0.0,
         best_q = np.take_along_axis(q, best[None], axis=0)[0]  # (nx, ny, K) float64
         values[t] = np.where(reach[t], reward[t] + best_q, -np.inf)
         policy[t] = best
+    return values, policy
 
-    sx, sy, sh = space.start
-    value = float(values[0, sx, sy, sh])
-    if value == -np.inf:
-        raise ValueError(f"no feasible trajectory of {T} steps from the start state {space.start} "
-                         f"(every continuation is blocked or reserved)")
 
+def _follow(space: StateSpace, actions: np.ndarray, policy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The greedy policy followed forward from the start: ``(T, 3)`` states, ``(T-1, 3)`` actions."""
+    T, K = space.horizon, space.headings
     trajectory = np.empty((T, 3), dtype=np.int64)  # (T, 3) int64
     taken = np.empty((max(T - 1, 0), 3), dtype=np.int64)  # (T-1, 3) int64
-    x, y, h = sx, sy, sh
+    x, y, h = space.start
     trajectory[0] = (x, y, h)
     for t in range(T - 1):
         dx, dy, dh = (int(v) for v in actions[policy[t, x, y, h]])
         taken[t] = (dx, dy, dh)
         x, y, h = x + dx, y + dy, (h + dh) % K
         trajectory[t + 1] = (x, y, h)
-
-    values.flags.writeable = False
-    return Solution(trajectory=_readonly(trajectory), actions=_readonly(taken), value=value, values=values)
+    return trajectory, taken

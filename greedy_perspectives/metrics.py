@@ -18,7 +18,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .planners import PlanResult
+from .planners.result import PlanResult
+from .rewards import AVERAGING_MODES, mean_view_reward
 from .scenario import Scenario
 
 __all__ = ["RunMetrics", "evaluate", "collisions", "cells_of"]
@@ -46,7 +47,7 @@ class RunMetrics:
     cache_misses: int
     averaging: str
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, object]:
         d = asdict(self)
         d["states_explored"] = list(self.states_explored)
         return d
@@ -82,11 +83,9 @@ def collisions(result: PlanResult, scenario: Scenario) -> tuple[int, int, int]:
 def evaluate(result: PlanResult, scenario: Scenario, averaging: str = "paper") -> RunMetrics:
     """The metrics of ``result``; ``averaging`` is ``paper`` (mean over H steps) or ``authors-code``
     (sum over H steps divided by H + 1, as the authors' scripts effectively do)."""
-    if averaging not in ("paper", "authors-code"):
+    if averaging not in AVERAGING_MODES:
         raise ValueError(f"averaging must be 'paper' or 'authors-code', got {averaging!r}")
-    rv = np.asarray(result.view_reward, dtype=np.float64)
-    H = len(rv)
-    mean = float(rv.sum() / (H + 1)) if averaging == "authors-code" else float(rv.mean())
+    mean = mean_view_reward(result.view_reward, averaging)
     counted = scenario.n_robots
     env, pairs, rate = collisions(result, scenario)
     tm = result.timings

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .scenario.catalog import PAPER_SCENARIOS
+
 __all__ = ["ScenarioRow", "ResultRow", "TABLE_I", "TABLE_II", "SCENARIOS", "SEQ_VS_FORMATION_GAIN_PCT",
            "SEQ_VS_FORMATION_SCENARIOS", "FOREST_GAIN_PCT", "SIMILAR_SCENARIOS", "TRAJ_TIMES", "CLAIMS",
            "table_ii_gain_pct"]
@@ -47,8 +49,8 @@ class ResultRow:
     seq_std: float
 
 
-#: Table II's row order.
-SCENARIOS = ("split", "large", "merge", "corridor", "forest")
+#: Table II's row order: the one list of the five, :data:`greedy_perspectives.scenario.catalog.PAPER_SCENARIOS`.
+SCENARIOS = PAPER_SCENARIOS
 
 #: Table I (the paper lists Forest's robots as ``2*``: the formation gets a third one).
 TABLE_I: dict[str, ScenarioRow] = {

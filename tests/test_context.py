@@ -1,5 +1,6 @@
-"""OpenGL context creation (EGL, OSMesa, glfw), backend selection, and the ``doctor`` and
-``render`` commands. Contexts are created and released one at a time."""
+"""OpenGL context creation (greedy_perspectives/render/context.py: EGL, OSMesa, glfw), backend
+selection, and the ``doctor`` and ``render`` commands. Contexts are created and released one at a
+time. Tests that make a context are marked ``gl``; the error paths that make none are not."""
 
 from __future__ import annotations
 
@@ -10,7 +11,6 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from greedy_perspectives import scenario as scenario_mod
 from greedy_perspectives.camera import state_poses
 from greedy_perspectives.cli import cli
 from greedy_perspectives.errors import GLUnavailableError
@@ -34,6 +34,7 @@ def isolated_env(monkeypatch, tmp_path):
     monkeypatch.setenv("GREEDY_PERSPECTIVES_CACHE", str(tmp_path / "cache"))
 
 
+@pytest.mark.gl
 @pytest.mark.parametrize("backend", ["egl", "osmesa"])
 def test_backend_creates_a_working_llvmpipe_context(backend):
     gl = create_context(backend)
@@ -52,8 +53,9 @@ def test_backend_creates_a_working_llvmpipe_context(backend):
         gl.release()
 
 
-def test_osmesa_renderer_counts_equal_egl_renderer_counts():
-    sc = scenario_mod.load("split")
+@pytest.mark.gl
+def test_osmesa_renderer_counts_equal_egl_renderer_counts(split):
+    sc = split
     geo = SceneGeometry.from_scenario(sc)
     cam = sc.robots[1].camera
     rng = np.random.default_rng(4)
@@ -89,8 +91,9 @@ def test_glfw_without_display_lists_the_attempt_and_the_packages(no_display):
     assert "\n" not in msg  # one line
 
 
-def test_environment_variable_selects_the_backend(monkeypatch, no_display):
-    sc = scenario_mod.load("split")
+@pytest.mark.gl
+def test_environment_variable_selects_the_backend(monkeypatch, no_display, split):
+    sc = split
     geo = SceneGeometry.from_scenario(sc)
     for backend in ("osmesa", "egl"):
         monkeypatch.setenv("GREEDY_PERSPECTIVES_GL", backend)
@@ -110,6 +113,7 @@ def test_environment_variable_selects_the_backend(monkeypatch, no_display):
         create_context()
 
 
+@pytest.mark.gl
 def test_auto_picks_egl_first():
     gl = create_context("auto")
     try:
@@ -118,11 +122,30 @@ def test_auto_picks_egl_first():
         gl.release()
 
 
+@pytest.mark.gl
+def test_driver_strings_are_read_while_the_new_context_is_current(split):
+    # moderngl caches ctx.info on first read and reads it from whatever context is current: read
+    # later, with no context current (another was made, then released), it would be empty
+    a = create_context("egl")
+    try:
+        b = create_context("osmesa")
+        b.release()
+        assert "llvmpipe" in a.renderer and "Mesa" in a.version
+    finally:
+        a.release()
+    # the renderer's info after a full-frame count, which leaves no context current
+    sc = split
+    with Renderer(SceneGeometry.from_scenario(sc)) as r:
+        r.counts(sc.robots[1].camera, state_poses(sc.world, 8, np.array([[15, 5, 0]])), 2, reference=True)
+        assert "llvmpipe" in r.info["renderer"] and "Mesa" in r.info["version"]
+
+
 # ------------------------------------------------------------------------------------------------
 # the command line
 # ------------------------------------------------------------------------------------------------
 
 
+@pytest.mark.gl
 def test_doctor_lists_backends_and_passes_its_self_test():
     r = CliRunner().invoke(cli, ["doctor", "--seconds", "0.2"])
     assert r.exit_code == 0, r.output
@@ -143,7 +166,8 @@ def _png_size(data: bytes) -> tuple[int, int]:
     return width, height
 
 
-def test_render_writes_png_and_prints_the_per_face_densities(tmp_path):
+@pytest.mark.gl
+def test_render_writes_png_and_prints_the_per_face_densities(tmp_path, split):
     out = tmp_path / "v.png"
     r = CliRunner().invoke(cli, ["render", "split", "--robot", "1", "--t", "2", "-o", str(out)])
     assert r.exit_code == 0, r.output
@@ -152,7 +176,7 @@ def test_render_writes_png_and_prints_the_per_face_densities(tmp_path):
     printed = {m.group(1): float(m.group(3)) for m in
                re.finditer(r"^\s+(actor\d/\S+)\s+([\d.]+)\s+([\d.]+)$", r.stdout, re.M)}
     # the same densities from the API: robot 1's start state of configuration 0, at t = 2
-    sc = scenario_mod.load("split")
+    sc = split
     st = sc.start_states(0)[1]
     with RewardOracle(sc, cache_dir=False) as o:
         d = o.densities(1, np.array([[*st, 2]]))[0]
@@ -164,6 +188,7 @@ def test_render_writes_png_and_prints_the_per_face_densities(tmp_path):
     assert f"{len(expected)} of 24 faces seen" in r.stdout
 
 
+@pytest.mark.gl
 def test_render_scale_option_sets_the_png_size(tmp_path):
     out = tmp_path / "half.png"
     r = CliRunner().invoke(cli, ["render", "split", "--state", "15,5,0", "--scale", "0.5", "-o", str(out)])
@@ -171,6 +196,7 @@ def test_render_scale_option_sets_the_png_size(tmp_path):
     assert _png_size(out.read_bytes()) == (200, 150)
 
 
+@pytest.mark.gl  # the checks may run after the oracle is made (not promised either way)
 @pytest.mark.parametrize("args,mentions", [
     (["--robot", "4"], "robot must be in 0..3"),
     (["--robot", "-1"], "robot must be in 0..3"),

@@ -116,7 +116,7 @@ def test_wheel_and_sdist_contain_every_shader_and_paper_scenario_file(dist):
                                                                           "scenarios/") for f in wanted}
     assert not as_repo - in_sdist, f"missing from the sdist: {sorted(as_repo - in_sdist)}"
     for f in ("pyproject.toml", "README.md", "MANIFEST.in", "Makefile", "docker/Dockerfile", "docker/install.sh",
-              "tests/conftest.py", "greedy_perspectives/cli.py"):
+              "tests/conftest.py", "greedy_perspectives/cli/main.py"):
         assert f in in_sdist, f"{f} missing from the sdist"
 
 

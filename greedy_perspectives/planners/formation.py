@@ -16,25 +16,25 @@ where ours says such a camera sees nothing. (Of the readings of REFERENCE.md tri
 face's density, rather than only the first actor's faces, together with that renderer behaviour
 comes closest to the published Formation column: within 0.6 % in all five scenarios.)
 
-Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``.
+Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``
+(:func:`greedy_perspectives.rewards.best_joint`, which also says what happens beyond its exhaustive
+limit).
 """
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 
 import numpy as np
 
-from ..oracle import view_reward
+from ..oracle.protocol import DensityOracle
+from ..rewards import best_joint, view_reward
 from ..scenario import Scenario
-from . import PlanResult, RobotPlan, compat_flags
+from .compat import compat_flags
+from .result import PlanResult, RobotPlan
 
 __all__ = ["plan_formation", "formation_poses", "separation_angle"]
-
-_EXHAUSTIVE_LIMIT = 1 << 21  # joint orientations searched exhaustively up to this many combinations
-
 
 def separation_angle(m: int) -> float:
     """Paper: ``phi = pi / 2`` for two robots, ``2 pi / m`` otherwise."""
@@ -47,11 +47,11 @@ def formation_poses(scenario: Scenario, t: int, orientations: int | None = None)
     f = scenario.formation
     if f is None:
         raise ValueError(f"scenario {scenario.name!r} has no formation section")
-    O = orientations or f.orientations
+    n_orient = orientations or f.orientations
     m = f.robots_per_actor
     phi = separation_angle(m)
     actors = np.array([a.trajectory[t] for a in scenario.actors])  # (A, 3) x, y, theta
-    ang = (actors[:, 2][:, None, None] + (2.0 * math.pi / O) * np.arange(O)[None, :, None]
+    ang = (actors[:, 2][:, None, None] + (2.0 * math.pi / n_orient) * np.arange(n_orient)[None, :, None]
            + phi * np.arange(m)[None, None, :])  # (A, O, m): angle of the robot around its actor
     out = np.empty(ang.shape + (4,))
     out[..., 0] = actors[:, 0][:, None, None] + f.radius * np.cos(ang)
@@ -61,43 +61,15 @@ def formation_poses(scenario: Scenario, t: int, orientations: int | None = None)
     return out
 
 
-def _best_joint(group_dens: np.ndarray) -> tuple[tuple[int, ...], float]:
-    """Orientation per group maximising ``sum_f sqrt(sum_a D[a, o_a, f])``; ``D (A, O, F)``."""
-    A, O, F = group_dens.shape
-    if O ** A <= _EXHAUSTIVE_LIMIT:
-        best, best_val = None, -np.inf
-        combos = np.array(list(itertools.product(range(O), repeat=A)), dtype=np.int64)  # lexicographic
-        for s in range(0, len(combos), 8192):
-            c = combos[s:s + 8192]  # (c, A)
-            total = group_dens[np.arange(A)[None, :], c].sum(axis=1)  # (c, F)
-            vals = np.sqrt(total).sum(axis=1)
-            k = int(np.argmax(vals))
-            if vals[k] > best_val:  # strictly greater: the earlier chunk keeps ties
-                best, best_val = tuple(int(v) for v in c[k]), float(vals[k])
-        return best, best_val
-    # too many combinations: coordinate ascent from all zeros, groups in index order, until stable
-    choice = [0] * A
-    while True:
-        changed = False
-        for a in range(A):
-            rest = group_dens[np.arange(A), choice].sum(axis=0) - group_dens[a, choice[a]]
-            vals = np.sqrt(rest[None, :] + group_dens[a]).sum(axis=1)
-            k = int(np.argmax(vals))
-            if vals[k] > vals[choice[a]]:
-                choice[a], changed = k, True
-        if not changed:
-            total = group_dens[np.arange(A), choice].sum(axis=0)
-            return tuple(choice), float(np.sqrt(total).sum())
-
-
-def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanResult:
-    """The formation baseline over the whole horizon (see the module docstring)."""
+def plan_formation(scenario: Scenario, oracle: DensityOracle, compat: str = "paper") -> PlanResult:
+    """The formation baseline over the whole horizon (see the module docstring); ``ValueError`` if
+    the scenario has no formation section. Uses the oracle's ``densities_at``, one batch per step."""
     t_start = time.perf_counter()
     stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
     f = scenario.formation
     if f is None:
         raise ValueError(f"scenario {scenario.name!r} has no formation section")
-    A, O, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
+    A, n_orient, m, T = scenario.n_actors, f.orientations, f.robots_per_actor, scenario.horizon
     flags = compat_flags(compat)
     authors = flags.formation
     # the formation ignores collisions, so its robots can sit inside obstacles (trees in Forest)
@@ -108,13 +80,14 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
     dens = np.empty((T, A * m, oracle.n_faces), dtype=np.float32)
     for t in range(T):
         cand = formation_poses(scenario, t)  # (A, O, m, 4)
-        d = oracle.densities_at(camera, cand.reshape(-1, 4), t, inside=inside).reshape(A, O, m, -1)  # (A, O, m, F)
+        d = oracle.densities_at(camera, cand.reshape(-1, 4), t, inside=inside)
+        d = d.reshape(A, n_orient, m, -1)  # (A, O, m, F)
         group = d.astype(np.float64).sum(axis=2)  # (A, O, F)
         if authors:
             plain = group[0].sum(axis=1)  # (O,) plain sum of the first group's densities
             choice = (int(np.argmax(plain)),) + (0,) * (A - 1)
         else:
-            choice, _ = _best_joint(group)
+            choice, _ = best_joint(group)
         chosen[t] = choice
         sel = cand[np.arange(A), list(choice)]  # (A, m, 4)
         poses[t] = sel.reshape(-1, 4)
@@ -130,4 +103,5 @@ def plan_formation(scenario: Scenario, oracle, compat: str = "paper") -> PlanRes
                  "total": time.perf_counter() - t_start},
         cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
         info={"orientations": chosen.tolist(), "robots_per_actor": m, "radius": f.radius,
-              "separation": separation_angle(m)})
+              "separation": separation_angle(m)},
+        robots_counted=scenario.n_robots)

@@ -18,14 +18,18 @@ of the optimum (Fisher et al. 1978). With them there is no such guarantee.
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from .. import mdp
 from ..camera import state_poses
-from ..oracle import marginal_gain, view_reward
+from ..oracle.protocol import DensityOracle
+from ..rewards import marginal_gain, view_reward
 from ..scenario import Scenario
-from . import PlanResult, RobotPlan, compat_flags
+from .compat import compat_flags
+from .result import PlanResult, RobotPlan
 
 __all__ = ["plan_sequential", "plan_round_robin", "stationary_flags"]
 
@@ -50,7 +54,7 @@ class _DensitySource:
     0's camera, tilt 1.2, for every state robot 0 explored). This emulates that exactly.
     """
 
-    def __init__(self, scenario: Scenario, oracle, shared: bool):
+    def __init__(self, scenario: Scenario, oracle: DensityOracle, shared: bool):
         self.oracle = oracle
         self.shared = shared
         nx, ny = scenario.world.shape
@@ -74,7 +78,7 @@ class _DensitySource:
 class _Planner:
     """State shared by the robots of one sequential (or round-robin) run."""
 
-    def __init__(self, scenario: Scenario, oracle, start: int, constraints: bool, compat: str):
+    def __init__(self, scenario: Scenario, oracle: DensityOracle, start: int, constraints: bool, compat: str):
         self.sc = scenario
         self.oracle = oracle
         self.constraints = constraints
@@ -105,10 +109,12 @@ class _Planner:
                 res[steps, traj[:, 0], traj[:, 1]] = True
         return res
 
-    def solve_robot(self, i: int, coverage: np.ndarray, reserved: np.ndarray | None):
+    def solve_robot(self, i: int, coverage: np.ndarray,
+                    reserved: np.ndarray | None) -> tuple[mdp.Solution, np.ndarray, int]:
         """Best trajectory of robot ``i`` given ``coverage (T, n_faces)`` from the other robots."""
         t0 = time.perf_counter()
-        space = mdp.build(self.sc.world, self.sc.motion, tuple(int(v) for v in self.starts[i]), reserved=reserved)
+        x0, y0, h0 = (int(v) for v in self.starts[i])
+        space = mdp.build(self.sc.world, self.sc.motion, (x0, y0, h0), reserved=reserved)
         self.seconds["build"] += time.perf_counter() - t0
         states = space.all_states()  # (n, 4) x, y, h, t; one oracle batch per time step
         dens = self.source(i, states)  # (n, F) float32
@@ -129,7 +135,8 @@ class _Planner:
     def value_of(self, traj: np.ndarray, dens: np.ndarray, coverage: np.ndarray) -> float:
         """Robot objective of a fixed trajectory: marginal view rewards plus stationary rewards."""
         actions = np.diff(traj, axis=0)
-        return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary_flags(actions, self.authors_stationary).sum())
+        stationary = stationary_flags(actions, self.authors_stationary)
+        return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary.sum())
 
     def robot_plan(self, i: int, traj: np.ndarray, dens: np.ndarray, n_states: int) -> RobotPlan:
         actions = np.diff(traj, axis=0)  # (T-1, 3); the heading column does not matter here
@@ -139,7 +146,7 @@ class _Planner:
                          states_explored=int(n_states))
 
 
-def _order(scenario: Scenario, order) -> list[int]:
+def _order(scenario: Scenario, order: Sequence[int] | None) -> list[int]:
     if order is None:
         return list(range(scenario.n_robots))
     order = [int(i) for i in order]
@@ -148,22 +155,22 @@ def _order(scenario: Scenario, order) -> list[int]:
     return order
 
 
-def _result(p: _Planner, name: str, start: int, plans: dict[int, RobotPlan], t_start: float, stats0,
-            info: dict) -> PlanResult:
+def _result(p: _Planner, name: str, start: int, plans: dict[int, RobotPlan], t_start: float,
+            stats0: tuple[int, int, float], info: dict[str, Any]) -> PlanResult:
     robots = tuple(plans[i] for i in sorted(plans))
     dens = np.stack([r.densities for r in robots], axis=1)  # (T, N, F)
-    stationary = p.eps * float(sum(int(r.stationary.sum()) for r in robots))
+    stationary = p.eps * float(sum(int(r.stationary.sum()) for r in robots if r.stationary is not None))
     st = p.oracle.stats
     timings = {"render": st.render_seconds - stats0[2], "build": p.seconds["build"], "solve": p.seconds["solve"],
                "total": time.perf_counter() - t_start}
     return PlanResult(scenario=p.sc.name, planner=name, start=start, compat=p.compat, robots=robots,
                       view_reward=np.asarray(view_reward(dens), dtype=np.float64), stationary_reward=stationary,
                       timings=timings, cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
-                      info=info)
+                      info=info, robots_counted=p.sc.n_robots)
 
 
-def plan_sequential(scenario: Scenario, oracle, start: int = 0, constraints: bool | None = None,
-                    order=None, compat: str = "paper") -> PlanResult:
+def plan_sequential(scenario: Scenario, oracle: DensityOracle, start: int = 0, constraints: bool | None = None,
+                    order: Sequence[int] | None = None, compat: str = "paper") -> PlanResult:
     """Paper Alg. 1 on start configuration ``start``: each robot optimal given those before it.
 
     ``constraints``: inter-robot collision constraints (default: the scenario's planner setting).
@@ -190,8 +197,9 @@ def plan_sequential(scenario: Scenario, oracle, start: int = 0, constraints: boo
                    {"order": order, "constraints": bool(constraints), "robot_values": [values[i] for i in order]})
 
 
-def plan_round_robin(scenario: Scenario, oracle, start: int = 0, rounds: int | None = None,
-                     constraints: bool | None = None, order=None, compat: str = "paper") -> PlanResult:
+def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, rounds: int | None = None,
+                     constraints: bool | None = None, order: Sequence[int] | None = None,
+                     compat: str = "paper") -> PlanResult:
     """Sequential planning, then up to ``rounds`` rounds (default: the scenario's
     ``round_robin_iterations``) re-planning each robot given all the others.
 
@@ -217,7 +225,7 @@ def plan_round_robin(scenario: Scenario, oracle, start: int = 0, rounds: int | N
         sol, d, n = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
         trajs[i], dens[i], explored[i] = np.asarray(sol.trajectory), d, n
         coverage += d
-    objectives = [float(view_reward(np.stack([dens[i] for i in order], axis=1)).sum())]
+    objectives = [float(np.sum(view_reward(np.stack([dens[i] for i in order], axis=1))))]
     changes = []
     done = 1
     for r in range(1, rounds):
@@ -233,7 +241,7 @@ def plan_round_robin(scenario: Scenario, oracle, start: int = 0, rounds: int | N
                 improved += 1
         done = r + 1
         changes.append(improved)
-        objectives.append(float(view_reward(np.stack([dens[i] for i in order], axis=1)).sum()))
+        objectives.append(float(np.sum(view_reward(np.stack([dens[i] for i in order], axis=1)))))
         if not improved:
             break
     plans = {i: p.robot_plan(i, trajs[i], dens[i], explored[i]) for i in order}

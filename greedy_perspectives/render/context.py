@@ -5,6 +5,11 @@ Before the first context, ``EGL_PLATFORM=surfaceless`` (so EGL needs no display)
 ``LP_NUM_THREADS=0`` (llvmpipe rasterises on the calling thread: measured 2.6x faster for the
 small scissored draws of the planning path, see ``../shared/RENDERING-SPEED.md``) are set unless
 the environment already sets them. Use two processes, not llvmpipe threads, to use two cores.
+
+A new context is left current. A :class:`GLContext` reads the driver's strings (``GL_RENDERER``,
+``GL_VERSION``) once, with its own context current, right when it is made: moderngl caches
+``Context.info`` on the first read and answers it from whichever context is current at that
+moment (an empty string if none is).
 """
 
 from __future__ import annotations
@@ -12,8 +17,9 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any
 
 import moderngl
 
@@ -36,15 +42,23 @@ class GLContext:
     backend: str
     _release: Callable[[], None] = field(default=lambda: None, repr=False)
 
+    def __post_init__(self) -> None:
+        # every maker returns with its context current: fill moderngl's cache of ctx.info from it
+        # now (module docstring), and leave it current for the caller's set-up
+        self.ctx.info  # noqa: B018 - read for its side effect
+
     @property
     def renderer(self) -> str:
+        """The driver's ``GL_RENDERER`` string, e.g. ``llvmpipe (LLVM 15.0.6, 256 bits)``."""
         return str(self.ctx.info.get("GL_RENDERER", "?"))
 
     @property
     def version(self) -> str:
+        """The driver's ``GL_VERSION`` string, e.g. ``4.5 (Core Profile) Mesa 22.3.6``."""
         return str(self.ctx.info.get("GL_VERSION", "?"))
 
     def release(self) -> None:
+        """Release the moderngl context, then the backend's own handles; safe to call twice."""
         try:
             self.ctx.release()
         finally:
@@ -53,12 +67,15 @@ class GLContext:
 
 
 def _prepare_environment() -> None:
+    """Surfaceless EGL and single-threaded llvmpipe unless the environment says otherwise."""
     os.environ.setdefault("EGL_PLATFORM", "surfaceless")
     os.environ.setdefault("LP_NUM_THREADS", "0")
 
 
 def _egl() -> GLContext:
-    ctx = moderngl.create_context(standalone=True, backend="egl", require=REQUIRED_GL)
+    """A standalone EGL context (surfaceless: no display, no window)."""
+    settings: dict[str, Any] = {"backend": "egl"}  # moderngl's stub types **settings too narrowly
+    ctx = moderngl.create_context(standalone=True, require=REQUIRED_GL, **settings)
     return GLContext(ctx, "egl")
 
 
@@ -72,11 +89,12 @@ _GL_RGBA, _GL_UNSIGNED_BYTE = 0x1908, 0x1401
 class _ProcLoader:
     """A moderngl loader object over a ``get_proc_address(name)`` function."""
 
-    def __init__(self, proc: Callable[[bytes], int], make_current: Callable[[], None]):
+    def __init__(self, proc: Callable[[bytes], int], make_current: Callable[[], None]) -> None:
         self._proc = proc
         self._make_current = make_current
 
     def load_opengl_function(self, name: str) -> int:
+        """The address of GL function ``name``, 0 if the backend has none."""
         return self._proc(name.encode()) or 0
 
     def __enter__(self) -> None:
@@ -86,10 +104,11 @@ class _ProcLoader:
         pass
 
     def release(self) -> None:
-        pass
+        """Nothing to free here: :meth:`GLContext.release` frees the backend's handles."""
 
 
 def _context_from_loader(loader: _ProcLoader) -> moderngl.Context:
+    """A moderngl context over the GL functions ``loader`` finds; refuses one below OpenGL 3.3."""
     moderngl.init_context(loader)
     ctx = moderngl.get_context()
     if ctx.version_code < REQUIRED_GL:
@@ -97,7 +116,15 @@ def _context_from_loader(loader: _ProcLoader) -> moderngl.Context:
     return ctx
 
 
+def _address(pointer: int | ctypes.c_void_p | None) -> int:
+    """A function address from a ctypes ``c_void_p`` result (an int, ``None`` or a ``c_void_p``)."""
+    if isinstance(pointer, ctypes.c_void_p):
+        return pointer.value or 0
+    return int(pointer or 0)
+
+
 def _osmesa() -> GLContext:
+    """An OSMesa context with a 4 x 4 default framebuffer (a 4.5, else a 3.3 core profile)."""
     name = ctypes.util.find_library("OSMesa")
     if name is None:
         raise RuntimeError("libOSMesa not found (Debian: libosmesa6; Mesa >= 25.1 no longer ships it)")
@@ -132,6 +159,7 @@ def _osmesa() -> GLContext:
 
 
 def _glfw() -> GLContext:
+    """A hidden 16 x 16 glfw window's OpenGL 3.3 core context (needs a display)."""
     import glfw
 
     if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
@@ -147,7 +175,7 @@ def _glfw() -> GLContext:
         glfw.terminate()
         raise RuntimeError("glfw could not create a hidden OpenGL 3.3 window")
     glfw.make_context_current(window)
-    ctx = _context_from_loader(_ProcLoader(lambda n: glfw.get_proc_address(n.decode()) or 0,
+    ctx = _context_from_loader(_ProcLoader(lambda n: _address(glfw.get_proc_address(n.decode())),
                                            lambda: glfw.make_context_current(window)))
 
     def release() -> None:
@@ -161,6 +189,7 @@ _MAKERS: dict[str, Callable[[], GLContext]] = {"egl": _egl, "osmesa": _osmesa, "
 
 
 def _reason(exc: BaseException) -> str:
+    """``Type: first line of the message``, for one-line failure reports."""
     text = str(exc).strip().splitlines()
     return f"{type(exc).__name__}: {text[0] if text else ''}".strip().rstrip(":")
 

@@ -142,7 +142,7 @@ def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8
     if not boxes:
         return np.zeros((0, 2, 3))
     b = np.array(boxes, dtype=np.float64)  # (n, 6): lo x, y, z, hi x, y, z in cells / metres
-    inside = ((b[None, :, :3] <= b[:, None, :3]) & (b[None, :, 3:] >= b[:, None, 3:])).all(axis=2)  # [i, j]: i in j
+    inside = np.all((b[None, :, :3] <= b[:, None, :3]) & (b[None, :, 3:] >= b[:, None, 3:]), axis=2)  # [i, j]: i in j
     np.fill_diagonal(inside, False)
     same = inside & inside.T  # identical boxes: keep the first
     dominated = (inside & ~same).any(axis=1) | np.triu(same).any(axis=0)

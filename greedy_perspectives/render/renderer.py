@@ -5,7 +5,7 @@ context manager (or call :meth:`Renderer.close`). It draws the height map as one
 extruded by a geometry shader (``shaders/map.geom``) and the actors as triangles carrying their
 face ID, into an unsigned-integer target with a depth buffer, and returns per-face pixel counts.
 
-Two paths give identical counts (``tests/test_render.py`` checks it on every paper scenario):
+Two paths give identical counts (``tests/test_renderer.py`` checks it on every paper scenario):
 
 - ``reference``: one full-frame draw of everything per view, the whole ID image read back and
   counted with ``np.bincount``; the plain method, kept as the ground truth and the benchmark's
@@ -21,7 +21,6 @@ Two paths give identical counts (``tests/test_render.py`` checks it on every pap
 from __future__ import annotations
 
 import math
-from importlib import resources
 
 import moderngl
 import numpy as np
@@ -31,37 +30,16 @@ from ..geometry import SceneGeometry
 from ..scenario import Camera
 from .context import GLContext, create_context
 from .culling import cull_views, disjoint_cover, hidden_actors, occluder_boxes, relevant_cells
+from .palette import ACTOR_RGB
+from .programs import SHADER_FILES, shader_digest, shader_source
 
-__all__ = ["Renderer", "shader_source", "shader_digest", "REDUCTIONS", "ACTOR_COLORS"]
+__all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCTIONS", "ACTOR_COLORS"]
 
 REDUCTIONS = ("readback", "compute")
-SHADER_FILES = ("map.vert", "map.geom", "actor.vert", "id.frag", "color.frag", "count.comp")
 
-#: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1); map shades are grey.
-ACTOR_COLORS = np.array([
-    (0.90, 0.30, 0.25), (0.20, 0.55, 0.90), (0.25, 0.75, 0.35), (0.95, 0.70, 0.15),
-    (0.65, 0.35, 0.85), (0.10, 0.75, 0.75), (0.90, 0.45, 0.70), (0.55, 0.45, 0.30),
-])
-
-
-def shader_source(name: str, defines: tuple[str, ...] = ()) -> str:
-    """The GLSL source of ``shaders/<name>``, with ``#define`` lines inserted after ``#version``."""
-    text = resources.files("greedy_perspectives.shaders").joinpath(name).read_text()
-    if not defines:
-        return text
-    first, rest = text.split("\n", 1)
-    return first + "\n" + "".join(f"#define {d}\n" for d in defines) + rest
-
-
-def shader_digest() -> str:
-    """A hash of every shader source: part of the oracle's cache key."""
-    import hashlib
-
-    h = hashlib.sha256()
-    for name in SHADER_FILES:
-        h.update(name.encode())
-        h.update(shader_source(name).encode())
-    return h.hexdigest()
+#: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1; the one palette,
+#: :data:`.palette.ACTOR_RGB`); map shades are grey.
+ACTOR_COLORS = ACTOR_RGB
 
 
 def near_reach(camera: Camera) -> float:
@@ -85,6 +63,7 @@ class _Target:
     def __init__(self, ctx: moderngl.Context, size: tuple[int, int], dtype: str, texture: bool):
         self.size = size
         self.dtype = dtype
+        self.color: moderngl.Texture | moderngl.Renderbuffer
         if texture:
             self.color = ctx.texture(size, 1, dtype=dtype)
         else:
@@ -275,7 +254,7 @@ class Renderer:
         gl, self._gl = self._gl, None
         gl.release()
 
-    def __enter__(self) -> "Renderer":
+    def __enter__(self) -> Renderer:
         return self
 
     def __exit__(self, *exc: object) -> None:
@@ -475,6 +454,7 @@ class Renderer:
         ssbo = ctx.buffer(reserve=n_views * nf1 * 4)
         try:
             ssbo.clear()
+            assert isinstance(target.color, moderngl.Texture) and self._count_prog is not None
             target.color.bind_to_image(0, read=True, write=False)
             ssbo.bind_to_storage_buffer(1)
             prog = self._count_prog

@@ -1,0 +1,71 @@
+"""``bench plan``: wall time to plan a scenario with a cold and with warm oracle caches.
+
+Each round plans in a fresh temporary cache folder: cold (new oracle, new GL context, empty
+folder), warm in memory (the same oracle plans again) and warm on disk (a new oracle on the
+folder the cold run filled). The warm-disk plan must equal the cold one bit for bit
+(``same_plan_from_disk_cache``) and render nothing (``warm_disk_misses`` = 0).
+"""
+
+from __future__ import annotations
+
+import statistics
+import tempfile
+import time
+
+import numpy as np
+
+from .. import scenario as scenario_mod
+from ..oracle import RewardOracle
+from ..planners import plan
+from .common import Progress
+
+__all__ = ["AUTHORS_SPLIT_SECONDS", "bench_plan"]
+
+#: The authors' C++ planner on Split, start configuration 0, on this kind of machine (issue 4), s.
+AUTHORS_SPLIT_SECONDS = 300.0
+
+
+def _one_round(sc: scenario_mod.Scenario, planner: str, start: int, backend: str | None) -> dict:
+    """Seconds of the cold, warm-memory and warm-disk plans of one round, and what they found."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        with RewardOracle(sc, cache_dir=tmp, backend=backend) as oracle:
+            res = plan(planner, sc, oracle, start)
+            cold = time.perf_counter() - t0
+            t1 = time.perf_counter()
+            plan(planner, sc, oracle, start)
+            memory = time.perf_counter() - t1
+        t2 = time.perf_counter()
+        with RewardOracle(sc, cache_dir=tmp, backend=backend) as oracle:
+            again = plan(planner, sc, oracle, start)
+            disk_misses = oracle.stats.misses
+        disk = time.perf_counter() - t2
+    return {"cold": cold, "memory": memory, "disk": disk, "disk_misses": disk_misses,
+            "states": sum(rp.states_explored for rp in res.robots),
+            "same": bool(np.array_equal(res.view_reward, again.view_reward))}
+
+
+def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential", rounds: int = 3,
+               backend: str | None = None, progress: Progress = None) -> dict:
+    """Median wall times over ``rounds`` to plan ``name`` from start configuration ``start`` with a
+    cold oracle cache, a warm on-disk cache and a warm in-memory cache; the counts and the
+    exactness flags are those of the last round."""
+    sc = scenario_mod.load(name)
+    runs = []
+    for r in range(rounds):
+        if progress:
+            progress(f"plan {name}: round {r + 1}/{rounds}")
+        runs.append(_one_round(sc, planner, start, backend))
+    cold_s = statistics.median(run["cold"] for run in runs)
+    last = runs[-1]
+    split = name == "split"
+    return {
+        "scenario": name, "planner": planner, "start": start, "robots": sc.n_robots,
+        "cold_seconds": round(cold_s, 3),
+        "warm_disk_seconds": round(statistics.median(run["disk"] for run in runs), 3),
+        "warm_memory_seconds": round(statistics.median(run["memory"] for run in runs), 3),
+        "states_explored": int(last["states"]),
+        "authors_cpp_seconds": AUTHORS_SPLIT_SECONDS if split else None,
+        "speedup_vs_authors_cold": round(AUTHORS_SPLIT_SECONDS / cold_s, 1) if split else None,
+        "same_plan_from_disk_cache": last["same"], "warm_disk_misses": int(last["disk_misses"]), "rounds": rounds,
+    }

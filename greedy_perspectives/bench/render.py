@@ -1,0 +1,131 @@
+"""``bench render``: states/s of the naive full-frame path and of the planning path, and their ratio.
+
+The same ``sample`` random grid states of time step 0 (seed 7) are counted by the naive path (one
+full-frame draw and read-back per view, ``Renderer.counts(..., reference=True)``) and by the
+planning path in one batch, as the planner asks ("R200" of ``../shared/RENDERING-SPEED.md``);
+then a full sweep of one time step (every state, step ``horizon // 2``), each with the read-back
+and with the compute-shader reduction. The variants are interleaved round by round and medians
+are reported, so a noisy shared machine slows them alike.
+"""
+
+from __future__ import annotations
+
+import statistics
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import scenario as scenario_mod
+from ..camera import state_poses
+from ..geometry import SceneGeometry
+from ..render.renderer import Renderer
+from ..scenario import Camera
+from .common import Progress, sample_states, timed
+
+__all__ = ["bench_render"]
+
+#: Planning-path passes per timed round (one pass over ``sample`` states is too short to time).
+REPEATS = 10
+#: Seed of the sampled states.
+SEED = 7
+
+
+@dataclass(frozen=True, eq=False)
+class _Case:
+    """The views one scenario is timed on."""
+
+    camera: Camera
+    poses: np.ndarray  # (sample, 4) float64 x, y, z, yaw (m, m, m, rad)
+    groups: list[tuple[int, np.ndarray]]  # (time step, row indices into poses), as the planner batches them
+    sweep_poses: np.ndarray  # (nx * ny * headings, 4) float64: every state of the grid
+    sweep_t: int  # time step of the sweep
+
+
+def _case(sc: scenario_mod.Scenario, sample: int) -> _Case:
+    """Robot 1's camera (robot 0's if alone), ``sample`` seeded states at step 0, and the sweep."""
+    camera = sc.robots[min(1, sc.n_robots - 1)].camera
+    st, _ = sample_states(sc, sample, seed=SEED)
+    ts = np.zeros(len(st), dtype=np.int64)  # one time step: the planner's batches are per step
+    poses = state_poses(sc.world, sc.motion.headings, st)
+    order = np.argsort(ts, kind="stable")
+    groups = [(int(t), order[ts[order] == t]) for t in np.unique(ts)]
+    nx, ny = sc.world.shape
+    sweep = np.array([(x, y, h) for x in range(nx) for y in range(ny) for h in range(sc.motion.headings)])
+    return _Case(camera, poses, groups, state_poses(sc.world, sc.motion.headings, sweep), sc.horizon // 2)
+
+
+def _count_batches(renderer: Renderer, case: _Case, reference: bool) -> None:
+    """Count every sampled view, one batch per time step."""
+    for t, idx in case.groups:
+        renderer.counts(case.camera, case.poses[idx], t, reference=reference)
+
+
+def _timed_rounds(fast: Renderer, comp: Renderer, case: _Case, rounds: int, label: str,
+                  progress: Progress) -> dict[str, list[float]]:
+    """Seconds per view of each variant, one entry per round, the variants interleaved."""
+    n, n_sweep = len(case.poses), len(case.sweep_poses)
+    out: dict[str, list[float]] = {"naive": [], "fast": [], "compute": [], "sweep": [], "sweep_compute": []}
+
+    def repeated(renderer: Renderer) -> None:
+        """:data:`REPEATS` passes of the planning path."""
+        for _ in range(REPEATS):
+            _count_batches(renderer, case, False)
+
+    for r in range(rounds):
+        if progress:
+            progress(f"{label}: round {r + 1}/{rounds}")
+        out["naive"].append(timed(lambda: _count_batches(fast, case, True)) / n)
+        out["fast"].append(timed(lambda: repeated(fast)) / (n * REPEATS))
+        out["compute"].append(timed(lambda: repeated(comp)) / (n * REPEATS))
+        out["sweep"].append(timed(lambda: fast.counts(case.camera, case.sweep_poses, case.sweep_t)) / n_sweep)
+        out["sweep_compute"].append(timed(lambda: comp.counts(case.camera, case.sweep_poses, case.sweep_t)) / n_sweep)
+    return out
+
+
+def _rate(seconds: list[float]) -> float:
+    """Views per second of the median round, to 0.1."""
+    return round(1.0 / statistics.median(seconds), 1)
+
+
+def _summary(s: dict[str, list[float]], case: _Case, equal: bool, fast: Renderer, rounds: int) -> dict:
+    """The JSON record of one scenario (keys as ``bench render --json`` has always written them)."""
+    ratios = [n / p for n, p in zip(s["naive"], s["fast"])]
+    return {
+        "naive_states_per_s": _rate(s["naive"]),
+        "states_per_s": _rate(s["fast"]),
+        "ratio": round(statistics.median(ratios), 2),
+        "ratio_per_round": [round(x, 2) for x in ratios],
+        "compute_reduction_states_per_s": _rate(s["compute"]),
+        "readback_vs_compute": round(statistics.median([c / p for c, p in zip(s["compute"], s["fast"])]), 2),
+        "sweep_states_per_s": _rate(s["sweep"]),
+        "sweep_compute_states_per_s": _rate(s["sweep_compute"]),
+        "sweep_states": int(len(case.sweep_poses)),
+        "sample_states": int(len(case.poses)),
+        "rounds": rounds,
+        "counts_equal_reference": equal,
+        "backend": fast.backend,
+        "renderer": fast.info["renderer"],
+    }
+
+
+def _bench_one(name: str, sample: int, rounds: int, backend: str | None, progress: Progress) -> dict:
+    """Time scenario ``name``: warm-up, ``rounds`` interleaved rounds, then the exactness check."""
+    sc = scenario_mod.load(name)
+    case = _case(sc, sample)
+    geo = SceneGeometry.from_scenario(sc)
+    with Renderer(geo, backend=backend) as fast, Renderer(geo, backend=backend, reduction="compute") as comp:
+        _count_batches(fast, case, False)
+        _count_batches(comp, case, False)  # warm up shaders and targets
+        seconds = _timed_rounds(fast, comp, case, rounds, name, progress)
+        t, idx = case.groups[0]
+        a = fast.counts(case.camera, case.poses[idx], t)
+        b = fast.counts(case.camera, case.poses[idx], t, reference=True)
+        return _summary(seconds, case, bool(np.array_equal(a, b)), fast, rounds)
+
+
+def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200, rounds: int = 3,
+                 backend: str | None = None, progress: Progress = None) -> dict:
+    """States/s of the naive path and of the planning path on ``sample`` random states of time
+    step 0 of each scenario in ``names``, interleaved over ``rounds``; plus a full sweep of one
+    time step and the compute-shader reduction for comparison. Returns ``{name: record}``."""
+    return {name: _bench_one(name, sample, rounds, backend, progress) for name in names}

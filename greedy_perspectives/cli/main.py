@@ -1,0 +1,49 @@
+"""The ``greedy-perspectives`` command: a thin layer over the Python API.
+
+Every command parses its options, calls one API function and formats the answer. Global options
+come before the command: ``--gl`` (OpenGL backend) and ``--cache-dir`` (reward-oracle cache) are
+passed to the API as arguments, ``-v``/``-q`` set the log level (progress and warnings go to
+stderr through :mod:`logging`; results go to stdout).
+
+Every error the package raises on purpose is printed as one line on stderr and exits with code 2
+(click's own usage errors use 2 as well); nothing prints a traceback for bad input.
+"""
+
+from __future__ import annotations
+
+import click
+
+from .. import __version__
+from .bench import bench
+from .common import Group, Options, install_logging
+from .runs import plan_cmd, reproduce_cmd, sweep_cmd
+from .scenario import scenario
+from .serve import serve_cmd
+from .view import doctor_cmd, render
+
+__all__ = ["cli", "main"]
+
+
+@click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="greedy-perspectives")
+@click.option("--gl", type=click.Choice(["auto", "egl", "osmesa", "glfw"]), default=None,
+              help="OpenGL backend (default: $GREEDY_PERSPECTIVES_GL or auto: EGL, then OSMesa, then glfw).")
+@click.option("--cache-dir", type=click.Path(file_okay=False), default=None,
+              help="Reward-oracle cache folder (default: $GREEDY_PERSPECTIVES_CACHE or "
+                   "~/.cache/greedy-perspectives).")
+@click.option("-v", "--verbose", count=True, help="More log output on stderr (repeat for more).")
+@click.option("-q", "--quiet", count=True, help="Less log output on stderr: no progress (repeat for less).")
+@click.pass_context
+def cli(ctx: click.Context, gl: str | None, cache_dir: str | None, verbose: int, quiet: int) -> None:
+    """Multi-drone view planning with an occlusion-aware, GPU-free reward oracle."""
+    ctx.obj = Options(gl=gl, cache_dir=cache_dir)
+    ctx.call_on_close(install_logging(verbose, quiet))
+
+
+for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench):
+    cli.add_command(_command)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    cli(prog_name="greedy-perspectives")

@@ -1,0 +1,186 @@
+"""``plan``, ``sweep`` and ``reproduce``: parse, call one function of :mod:`greedy_perspectives.runs`,
+format.
+
+``plan`` prints a header, one row per run as it finishes (or one JSON object per run with
+``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` show a
+progress bar with an ETA on stderr (not with ``-q``), then one summary line, and list failed runs
+on stderr (exit code 1 if any failed).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+from collections.abc import Callable
+from typing import Any
+
+import click
+import numpy as np
+
+from ..planners import COMPAT_MODES, PLANNERS
+from ..runs.api import plan_runs, reproduce, sweep_scenarios
+from ..runs.sweep import EXECUTORS, SweepReport
+from ..scenario import Scenario
+from .common import input_errors, log, options
+
+__all__ = ["plan_cmd", "sweep_cmd", "reproduce_cmd", "PLAN_HEAD", "plan_row"]
+
+PLAN_HEAD = (f"{'start':>5} {'per-robot Rv':>12} {'r_c':>4} {'env':>4} {'pairs':>5} {'objective':>11} "
+             f"{'render s':>8} {'build s':>8} {'solve s':>8} {'total s':>8} {'states':>8} {'hits':>8}")
+
+
+def plan_row(rec: dict) -> str:
+    """One row of ``plan``'s table (columns :data:`PLAN_HEAD`)."""
+    sec = rec["seconds"]
+    start = "-" if rec["start"] is None else str(rec["start"])
+    return (f"{start:>5} {rec['per_robot_view_reward']:>12.1f} {rec['collision_rate']:>4} {rec['env_collisions']:>4} "
+            f"{rec['inter_robot_collisions']:>5} {rec['objective']:>11.1f} {sec['render']:>8.3f} {sec['build']:>8.3f} "
+            f"{sec['solve']:>8.3f} {sec['total']:>8.3f} {sum(rec['states_explored']):>8} {rec['cache']['hits']:>8}")
+
+
+def _mean_row(records: list[dict]) -> str:
+    v = np.array([r["per_robot_view_reward"] for r in records])
+    rc = np.array([r["collision_rate"] for r in records])
+    return f"{'mean':>5} {v.mean():>12.1f} {rc.mean():>4.1f}   (pstdev {v.std():.1f} over {len(v)} starts)"
+
+
+@click.command("plan")
+@click.argument("scenario_path", metavar="SCENARIO")
+@click.option("--planner", type=click.Choice(list(PLANNERS)), default="sequential", show_default=True,
+              help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation.")
+@click.option("--start", "starts", default="0", show_default=True,
+              help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
+@click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
+              help="authors-code reproduces the authors' code where it deviates from the paper; "
+                   "authors-stationary|camera|formation|averaging switch on one deviation alone.")
+@click.option("--out", type=click.Path(file_okay=False), default=None,
+              help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
+@input_errors(starts="--start")
+def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
+    """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
+
+    def header(sc: Scenario) -> None:
+        if not as_json:
+            click.echo(f"{sc.name}: {planner} ({compat}), {sc.n_robots} robots, {sc.n_actors} actors, "
+                       f"{sc.horizon} steps")
+            click.echo(PLAN_HEAD)
+
+    def row(rec: dict) -> None:
+        click.echo(json.dumps(rec, sort_keys=True) if as_json else plan_row(rec))
+
+    o = options()
+    records = plan_runs(scenario_path, planner, starts, compat, out=out, cache_dir=o.cache_dir, backend=o.gl,
+                        on_start=header, on_record=row)
+    if not as_json and len(records) > 1:
+        click.echo(_mean_row(records))
+    if out and not as_json:
+        click.echo(f"wrote {len(records)} run(s) to {out}")
+
+
+class _ProgressBar:
+    """A click progress bar with an ETA on stderr, made on the first report of a non-empty sweep
+    (``progress(done, total, stem)``); none when progress is not logged (``-q``)."""
+
+    def __init__(self) -> None:
+        self.bar: Any = None
+
+    def __call__(self, done: int, total: int, stem: str) -> None:
+        if total == 0 or not logging.getLogger("greedy_perspectives").isEnabledFor(logging.INFO):
+            return
+        if self.bar is None:
+            self.bar = click.progressbar(length=total, label=f"{total} runs", show_eta=True, show_pos=True,
+                                         file=sys.stderr, item_show_func=lambda s: s or "")
+            self.bar.__enter__()
+        if done:
+            self.bar.update(1, stem)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(None, None, None)
+            self.bar = None
+
+
+def _with_bar(run: Callable[[_ProgressBar], Any]) -> Any:
+    bar = _ProgressBar()
+    try:
+        return run(bar)
+    finally:
+        bar.close()
+
+
+def _print_sweep(report: SweepReport, out: str) -> None:
+    click.echo(f"{len(report.done)} runs done, {len(report.skipped)} already done (skipped), "
+               f"{len(report.failed)} failed, in {report.seconds:.1f} s; summary: {os.path.join(out, 'summary.csv')}")
+    for stem, error in report.failed:
+        log.error("FAILED %s: %s", stem, error)
+
+
+_SWEEP_OPTIONS = [
+    click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False),
+                 help="Output folder (runs/, summary.csv, ...)."),
+    click.option("--workers", type=int, default=None, help="Worker processes (default: all cores)."),
+    click.option("--force", is_flag=True, help="Recompute runs that are already done."),
+    click.option("--executor", type=click.Choice(list(EXECUTORS)), default="local", show_default=True,
+                 help="local worker processes, or Ray actors (pip install 'greedy-perspectives[ray]')."),
+    click.option("--address", default=None, help="Ray cluster address (with --executor ray; default: a local Ray)."),
+]
+
+
+def _sweep_options(f: Callable[..., Any]) -> Callable[..., Any]:
+    for opt in reversed(_SWEEP_OPTIONS):
+        f = opt(f)
+    return f
+
+
+@click.command("sweep")
+@click.argument("scenarios", nargs=-1, required=True)
+@click.option("--planner", "planners", multiple=True, default=("sequential",), show_default=True,
+              type=click.Choice(list(PLANNERS)), help="Repeat for several.")
+@click.option("--start", "starts", default="all", show_default=True, help="K, K-L, K,L,... or all.")
+@click.option("--compat", "compats", multiple=True, default=("paper",), show_default=True,
+              type=click.Choice(list(COMPAT_MODES)), help="Repeat for several.")
+@_sweep_options
+@input_errors(starts="--start")
+def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str, compats: tuple[str, ...],
+              out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
+    """Run planners x SCENARIOS x start configurations in parallel; resumable (finished runs are skipped)."""
+    o = options()
+    report = _with_bar(lambda bar: sweep_scenarios(
+        scenarios, planners, starts, compats, out=out, workers=workers, force=force, executor=executor,
+        address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar))
+    _print_sweep(report, out)
+    if not report.ok:
+        sys.exit(1)
+
+
+@click.command("reproduce")
+@click.option("--only", default=None, help="Comma-separated scenarios (default: all five).")
+@click.option("--starts", "starts", default="all", show_default=True,
+              help="Start configurations: K, K-L, K,L,... or all.")
+@click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
+@click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@_sweep_options
+@input_errors(only="--only", starts="--start")
+def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
+                  force: bool, executor: str, address: str | None) -> None:
+    """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
+    o = options()
+    bar = _ProgressBar()
+
+    def swept(report: SweepReport) -> None:
+        bar.close()
+        _print_sweep(report, out)
+
+    try:
+        report, path = reproduce(only.split(",") if only else None, starts, scaling=not no_scaling,
+                                 figures=not no_figures, out=out, workers=workers, force=force, executor=executor,
+                                 address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar,
+                                 on_swept=swept)
+    finally:
+        bar.close()
+    click.echo(f"report: {path}")
+    if not report.ok:
+        sys.exit(1)

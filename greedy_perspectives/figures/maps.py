@@ -1,0 +1,181 @@
+"""Bird's-eye maps (paper Fig. "tests"): height map, actor paths and footprints, robot paths.
+
+Coordinates are the world's: x right, y up, metres; yaw 0 looks along +y (a heading arrow or
+camera wedge at yaw ``psi`` points along ``(-sin psi, cos psi)``). The height map is grey (darker
+is taller, hatched where it blocks the flight altitude); each actor has its palette colour, each
+robot :func:`~.canvas.robot_color`.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from ..planners import PlanResult
+from ..scenario import Box, Camera, Scenario
+from .canvas import ACTOR_COLORS, ROBOT_COLORS, Color, actor_color, label, panel_grid, plt, robot_color, save
+
+__all__ = ["draw_map", "draw_actors", "draw_robots", "birdseye", "draw_actor_shapes", "draw_frustum",
+           "draw_paths", "scenario_maps"]
+
+
+def draw_map(ax: Axes, scenario: Scenario) -> None:
+    """The height map on ``ax`` (x right, y up, metres), hatched cells blocking the flight altitude."""
+    w = scenario.world
+    nx, ny = w.shape
+    g = w.grid_size
+    hm = w.height_map
+    top = max(float(hm.max()), w.flight_altitude)
+    ax.imshow(hm.T, origin="lower", extent=(0, nx * g, 0, ny * g), cmap="Greys", vmin=0, vmax=top * 1.15,
+              interpolation="nearest")
+    if w.blocks_flight:
+        from matplotlib.collections import PatchCollection
+        from matplotlib.patches import Rectangle
+
+        cells = [Rectangle((i * g, j * g), g, g) for i, j in zip(*np.nonzero(w.blocked))]
+        ax.add_collection(PatchCollection(cells, facecolor="none", edgecolor="#bbbbbb", hatch="////", lw=0))
+    ax.set_xlim(0, nx * g)
+    ax.set_ylim(0, ny * g)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+
+
+def draw_actors(ax: Axes, scenario: Scenario, upto: int | None = None) -> None:
+    """Every actor's path (steps ``0..upto``, all if None): line, start circle, end square."""
+    for a, actor in enumerate(scenario.actors):
+        tr = actor.trajectory if upto is None else actor.trajectory[:upto + 1]
+        c = actor_color(a)
+        ax.plot(tr[:, 0], tr[:, 1], "-", color=c, lw=2.2, alpha=0.9, label=actor.name)
+        ax.plot(tr[0, 0], tr[0, 1], "o", color=c, ms=6)
+        ax.plot(tr[-1, 0], tr[-1, 1], "s", color=c, ms=7, mec="k", mew=0.6)
+
+
+def draw_robots(ax: Axes, result: PlanResult, upto: int | None = None) -> None:
+    """Every planned robot's path (steps ``0..upto``; dashed when it has no grid states), its start
+    triangle and its heading at the last drawn step."""
+    for i, r in enumerate(result.robots):
+        p = r.poses if upto is None else r.poses[:upto + 1]
+        c = ROBOT_COLORS[i % len(ROBOT_COLORS)]
+        ax.plot(p[:, 0], p[:, 1], "--" if r.states is None else "-", color=c, lw=1.3, alpha=0.9, label=r.name)
+        ax.plot(p[0, 0], p[0, 1], "^", color=c, ms=6, mec="k", mew=0.5)
+        yaw = p[-1, 3]
+        ax.arrow(p[-1, 0], p[-1, 1], -0.9 * np.sin(yaw), 0.9 * np.cos(yaw), color=c, width=0.08,
+                 head_width=0.45, length_includes_head=True)
+
+
+def birdseye(scenario: Scenario, result: PlanResult | None = None, path: str | os.PathLike | None = None,
+             title: str | None = None) -> Figure | Path:
+    """Bird's-eye figure of ``scenario`` and optionally a plan: the saved PNG's path if ``path``
+    is given, else the open :class:`~matplotlib.figure.Figure` (the caller closes it)."""
+    fig, ax = plt.subplots(figsize=(6.2, 6.2))
+    draw_map(ax, scenario)
+    draw_actors(ax, scenario)
+    if result is not None:
+        draw_robots(ax, result)
+    ncol = 2 if result is not None and result.n_robots > 4 else 1
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.8, ncol=ncol)
+    ax.set_title(title or (f"{scenario.name}" + (f": {result.planner}, start {result.start}" if result else "")),
+                 fontsize=10)
+    if path is not None:
+        return save(fig, path)
+    return fig
+
+
+def draw_actor_shapes(ax: Axes, scenario: Scenario, t: int, alpha: float = 1.0) -> None:
+    """Every actor's footprint at step ``t`` (clamped to its last step): a rotated rectangle, or
+    the cylinder's polygon."""
+    from matplotlib.patches import Polygon
+
+    for a, actor in enumerate(scenario.actors):
+        x, y, th = actor.trajectory[min(t, len(actor.trajectory) - 1)]
+        s = actor.shape
+        if isinstance(s, Box):
+            hw, hl = s.width / 2, s.length / 2
+            pts = np.array([[-hw, -hl], [hw, -hl], [hw, hl], [-hw, hl]])
+        else:
+            ang = 2 * np.pi * np.arange(s.sides) / s.sides
+            pts = s.radius * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        c, sn = np.cos(th), np.sin(th)
+        pts = pts @ np.array([[c, sn], [-sn, c]]) + [x, y]
+        ax.add_patch(Polygon(pts, closed=True, facecolor=actor_color(a), edgecolor="k",
+                             lw=0.7, alpha=alpha, zorder=5))
+
+
+def draw_frustum(ax: Axes, pose: np.ndarray, camera: Camera, color: Color, length: float = 7.0,
+                 alpha: float = 0.22) -> None:
+    """The horizontal field of view of ``camera`` at ``pose`` ``(4,)`` = x, y, z, yaw (m, m, m,
+    rad) as a 2-D wedge of radius ``length`` m; yaw 0 looks along +y."""
+    from matplotlib.patches import Wedge
+
+    fov_x = np.degrees(2 * np.arctan(0.5 * camera.width / camera.focal))
+    axis = np.degrees(pose[3]) + 90.0
+    ax.add_patch(Wedge((pose[0], pose[1]), length, axis - fov_x / 2, axis + fov_x / 2, facecolor=color,
+                       edgecolor=color, lw=0.8, alpha=alpha, zorder=3))
+
+
+def draw_paths(ax: Axes, poses: list[np.ndarray], names: list[str] | None = None, upto: int | None = None,
+               arrows: bool = True, lw: float = 1.4) -> None:
+    """Robot paths from ``(T, 4)`` pose arrays x, y, z, yaw (steps ``0..upto``): line, start
+    triangle and (``arrows``) the heading at the last drawn step."""
+    for i, p in enumerate(poses):
+        p = np.asarray(p) if upto is None else np.asarray(p)[:upto + 1]
+        c = robot_color(i, len(poses))
+        ax.plot(p[:, 0], p[:, 1], "-", color=c, lw=lw, alpha=0.95, zorder=6,
+                label=None if names is None else names[i])
+        ax.plot(p[0, 0], p[0, 1], "^", color=c, ms=6, mec="k", mew=0.5, zorder=7)
+        if arrows:
+            yaw = p[-1, 3]
+            ax.arrow(p[-1, 0], p[-1, 1], -0.9 * np.sin(yaw), 0.9 * np.cos(yaw), color=c, width=0.08,
+                     head_width=0.45, length_includes_head=True, zorder=7)
+
+
+def _map_panel(ax: Axes, sc: Scenario, starts: int | None) -> None:
+    """One panel of :func:`scenario_maps`."""
+    draw_map(ax, sc)
+    draw_actors(ax, sc)
+    draw_actor_shapes(ax, sc, 0)
+    if starts is not None and starts < sc.n_starts:
+        p = sc.start_poses(starts)
+        ax.plot(p[:, 0], p[:, 1], "^", color="k", ms=5, mfc="w", mew=0.9, zorder=8,
+                label=f"robot starts (config {starts})")
+    ax.set_title(f"{label(sc.name)}: {sc.n_robots} robots, {sc.n_actors} actors, H={sc.horizon}", fontsize=9)
+    ax.tick_params(labelsize=7)
+    ax.xaxis.label.set_fontsize(8)
+    ax.yaxis.label.set_fontsize(8)
+
+
+def _map_legend(panels: list[Axes], spare: Axes | None, starts: int | None) -> None:
+    """The key of :func:`scenario_maps`: in the spare grid cell, else in the first panel."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    c0 = ACTOR_COLORS[0]
+    h = [Line2D([], [], color=c0, lw=2.2, label="actor trajectory (one colour per actor)"),
+         Patch(facecolor=c0, edgecolor="k", label="actor footprint at t = 0 (start)"),
+         Line2D([], [], marker="s", color=c0, mec="k", ls="", label="actor at the last step"),
+         Patch(facecolor="#777777", edgecolor="#bbbbbb", hatch="////", label="blocks the flight altitude"),
+         Patch(facecolor="#bbbbbb", label="lower obstacle (occludes only)")]
+    if starts is not None:
+        h.append(Line2D([], [], marker="^", color="k", mfc="w", ls="", label=f"robot start (config {starts})"))
+    if spare is not None:
+        spare.legend(handles=h, loc="center", fontsize=9, frameon=False)
+    else:
+        panels[0].legend(handles=h, loc="lower left", fontsize=6, framealpha=0.85)
+
+
+def scenario_maps(scenarios: list[Scenario], path: str | os.PathLike, starts: int | None = 0) -> Path:
+    """Paper Fig. "tests": every scenario's height map with its actor trajectories (start circle,
+    end square, footprint at t = 0) and, if ``starts`` is given, that start configuration's robots;
+    a grid of 3 columns, written as PNG to ``path`` (returned)."""
+    fig, panels, spare = panel_grid(len(scenarios), 4.0, 4.1)
+    for ax, sc in zip(panels, scenarios):
+        _map_panel(ax, sc, starts)
+    if panels:
+        _map_legend(panels, spare, starts)
+    fig.tight_layout()
+    return save(fig, path)

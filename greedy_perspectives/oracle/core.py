@@ -1,0 +1,354 @@
+"""The cached reward oracle: pixel densities per actor face for any camera pose and time step.
+
+``RewardOracle(scenario)`` implements :class:`~.protocol.DensityOracle`:
+
+- :meth:`~RewardOracle.densities` for discrete states ``(x, y, heading, t)`` of a robot, and
+- :meth:`~RewardOracle.densities_at` for continuous poses ``(x, y, z, yaw)`` of any camera,
+
+as ``(n, n_faces) float32`` arrays in px/m^2: ``count(f) * count_scale / area(f)`` (paper eq.
+pixels; REFERENCE.md "Rendering"). :meth:`~RewardOracle.image` is the first-person colour view.
+The reward maths on top of densities lives in :mod:`greedy_perspectives.rewards`.
+
+Answers are memoised per camera model and persisted on disk (default
+``~/.cache/greedy-perspectives``, or ``$GREEDY_PERSPECTIVES_CACHE``; see :mod:`.store`), under a
+key that hashes everything that changes them: the drawn geometry (height map, actor meshes and
+trajectories), the camera model (intrinsics, tilt, render scale, near, far), the shader sources
+and :data:`RENDERER_VERSION`. Robots with the same camera share entries; robots with different
+cameras (the shipped tilts 1.2 and 1.4) never do (the authors' cache, keyed by state only,
+shares them). Each distinct state or pose is rendered once per camera; within a query, misses are
+rendered in one batch per time step. Answers never depend on the order of queries.
+
+Warnings (a damaged cache file, a cache folder that cannot be written) go to the
+``greedy_perspectives.oracle`` logger; ``quiet=True`` silences them.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..camera import state_poses
+from ..geometry import SceneGeometry
+from ..render.programs import shader_digest
+from ..render.renderer import Renderer
+from ..rewards import marginal_gain, view_reward
+from ..scenario import Camera, Scenario, check_poses, check_states
+from .protocol import INSIDE_MODES, OracleStats
+from .store import COMPACT_AT, ChunkStore
+
+__all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION"]
+
+log = logging.getLogger("greedy_perspectives.oracle")
+
+CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
+# Bump when the renderer's output changes without a shader change (part of the cache key).
+RENDERER_VERSION = "2"
+
+
+def default_cache_dir() -> Path:
+    """``$GREEDY_PERSPECTIVES_CACHE``, else ``$XDG_CACHE_HOME/greedy-perspectives`` or ``~/.cache/...``."""
+    env = os.environ.get(CACHE_ENV)
+    if env:
+        return Path(env).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "greedy-perspectives"
+
+
+class _StateTable:
+    """Dense memo of one camera's answers for discrete states, plus a dict for continuous poses."""
+
+    def __init__(self, key: str, shape: tuple[int, int, int, int], n_faces: int):
+        self.key = key
+        self.values = np.zeros(shape + (n_faces,), dtype=np.float32)  # (T, nx, ny, K, F)
+        self.known = np.zeros(shape, dtype=bool)  # (T, nx, ny, K)
+        self.poses: dict[bytes, np.ndarray] = {}  # (t, x, y, z, yaw) float64 bytes -> (F,) float32
+        self.seen: set[str] = set()  # chunk files already loaded (or written) by this process
+
+
+def _pose_key(t: int, pose: np.ndarray) -> bytes:
+    """Memo key of a continuous pose: ``(t, x, y, z, yaw)`` as float64 bytes."""
+    return np.concatenate([[float(t)], np.asarray(pose, dtype=np.float64)]).tobytes()
+
+
+class RewardOracle:
+    """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
+
+    ``cache_dir``: a folder, ``None`` (or ``True``) for :func:`default_cache_dir`, or ``False``
+    for memory only. ``backend`` / ``reduction``: passed to the
+    :class:`~greedy_perspectives.render.Renderer`, which is created on the first cache miss and
+    owned by the oracle (close it with :meth:`close` or use the oracle as a context manager).
+    ``renderer``: use this renderer instead (it must draw the same geometry); the oracle does not
+    close it. ``quiet``: log no warnings.
+    """
+
+    def __init__(self, scenario: Scenario, cache_dir: str | os.PathLike | None | bool = None,
+                 backend: str | None = None, reduction: str = "readback", quiet: bool = False,
+                 renderer: Renderer | None = None):
+        self.scenario = scenario
+        self.geometry = SceneGeometry.from_scenario(scenario)
+        self.stats = OracleStats()
+        self._backend = backend
+        self._reduction = reduction
+        self._renderer = renderer
+        self._owns_renderer = renderer is None
+        self._geometry_digest = self.geometry.digest()
+        if renderer is not None and renderer.geometry.digest() != self._geometry_digest:
+            raise ValueError("the given renderer draws a different scene")
+        self._quiet = quiet
+        if cache_dir is False:
+            self.cache_dir: Path | None = None
+        elif cache_dir is None or cache_dir is True:
+            self.cache_dir = default_cache_dir()
+        else:
+            self.cache_dir = Path(cache_dir)
+        self._store = None if self.cache_dir is None else ChunkStore(
+            self.cache_dir, self.n_faces, quiet=quiet, on_corrupt=lambda path: self.stats.corrupt_chunks.append(path))
+        self._tables: dict[str, _StateTable] = {}
+        self._shader_digest = shader_digest()
+        nx, ny = scenario.world.shape
+        self._shape = (scenario.horizon, nx, ny, scenario.motion.headings)  # (T, nx, ny, K)
+
+    # -- properties -----------------------------------------------------------------------------
+
+    @property
+    def n_faces(self) -> int:
+        """Number of actor faces."""
+        return self.geometry.n_faces
+
+    @property
+    def face_areas(self) -> np.ndarray:
+        """``(n_faces,) float64`` m^2."""
+        return self.geometry.face_areas
+
+    @property
+    def face_actor(self) -> np.ndarray:
+        """``(n_faces,) int64`` actor index of each face."""
+        return self.geometry.face_actor
+
+    @property
+    def renderer(self) -> Renderer:
+        """The oracle's renderer (created on first use). Prefer :meth:`image` and the queries."""
+        if self._renderer is None:
+            self._renderer = Renderer(self.geometry, backend=self._backend, reduction=self._reduction)
+            self._owns_renderer = True
+        return self._renderer
+
+    def camera_of(self, robot: int | Camera) -> Camera:
+        """``robot``'s camera (a robot index in ``0..n_robots-1``), or ``robot`` if it is a Camera."""
+        if isinstance(robot, Camera):
+            return robot
+        if isinstance(robot, (int, np.integer)) and not isinstance(robot, bool) and 0 <= robot < self.scenario.n_robots:
+            return self.scenario.robots[int(robot)].camera
+        raise ValueError(f"robot must be an index in 0..{self.scenario.n_robots - 1} or a Camera, got {robot!r}")
+
+    def camera_key(self, camera: Camera, inside: str = "blind") -> str:
+        """The cache key of ``camera`` in this scenario: a SHA-256 of everything that changes answers."""
+        if inside not in INSIDE_MODES:
+            raise ValueError(f"inside must be one of {INSIDE_MODES}, got {inside!r}")
+        desc: dict[str, object] = {
+            "version": RENDERER_VERSION,
+            "geometry": self._geometry_digest,
+            "shaders": self._shader_digest,
+            "camera": [camera.focal, camera.width, camera.height, camera.tilt, camera.render_scale,
+                       camera.near, camera.far],
+            "grid": [self.scenario.world.grid_size, self.scenario.world.flight_altitude,
+                     self.scenario.motion.headings],
+        }
+        if inside != "blind":
+            desc["inside"] = inside
+        return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+
+    # -- queries --------------------------------------------------------------------------------
+
+    def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind") -> np.ndarray:
+        """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera from discrete states ``(n, 4)``
+        = ``x, y, heading, t`` (the pose is the cell centre at the flight altitude). ``inside``:
+        what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``ValueError`` (from
+        :func:`~greedy_perspectives.scenario.check_states`) for a bad shape, dtype or range."""
+        camera = self.camera_of(robot)
+        states = check_states(self.scenario, states)
+        table = self._table(camera, inside)
+        x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
+        known = table.known[t, x, y, h]
+        if not known.all() and self._refresh(table):  # another process may have them
+            known = table.known[t, x, y, h]
+        n_missing = int((~known).sum())
+        self.stats.hits += len(states) - n_missing
+        self.stats.misses += n_missing
+        if n_missing:
+            miss = states[~known]
+            for tt in np.unique(miss[:, 3]):  # one render batch per time step, each state once
+                sel = np.unique(miss[miss[:, 3] == tt][:, :3], axis=0)
+                values = self._render(camera, state_poses(self.scenario.world, self._shape[3], sel), int(tt), inside)
+                table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
+                table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
+                full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
+                self._persist(table, "states", full.astype(np.int32), values)
+        return table.values[t, x, y, h]
+
+    def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind") -> np.ndarray:
+        """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index or a Camera) from
+        continuous poses ``(n, 4)`` = ``x, y, z, yaw`` (m, m, m, rad) at time step ``t``.
+        ``inside``: what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). Any finite
+        pose is answered (``check_poses(..., box=False)``); ``ValueError`` for bad input."""
+        cam = self.camera_of(camera)
+        poses = check_poses(self.scenario, poses, t, box=False)
+        table = self._table(cam, inside)
+        keys = [_pose_key(int(t), p) for p in poses]
+        missing = [i for i, k in enumerate(keys) if k not in table.poses]
+        if missing and self._refresh(table):
+            missing = [i for i, k in enumerate(keys) if k not in table.poses]
+        self.stats.hits += len(poses) - len(missing)
+        self.stats.misses += len(missing)
+        if missing:
+            uniq = list(dict.fromkeys(keys[i] for i in missing))
+            first = {k: i for i, k in reversed(list(enumerate(keys)))}
+            sel = poses[[first[k] for k in uniq]]
+            values = self._render(cam, sel, int(t), inside)
+            for k, v in zip(uniq, values):
+                table.poses[k] = v
+            rows = np.concatenate([np.full((len(sel), 1), float(t)), sel], axis=1)
+            self._persist(table, "poses", rows, values)
+        out = np.empty((len(poses), self.n_faces), dtype=np.float32)
+        for i, k in enumerate(keys):
+            out[i] = table.poses[k]
+        return out
+
+    def image(self, camera: int | Camera, pose: ArrayLike, t: int, size: tuple[int, int] | None = None,
+              inside: str = "blind") -> np.ndarray:
+        """``(height, width, 3) uint8`` first-person colour view of ``camera`` (a robot index or a
+        Camera) from ``pose (4,)`` ``x, y, z, yaw`` (m, m, m, rad) at step ``t``, top row first:
+        actors coloured per actor with face shading, the map shaded by height, sky blue.
+        ``size``: ``(width, height)`` px, default the camera's render size. ``inside``: what a
+        camera inside a map box shows: ``blind`` (the default, as for :meth:`densities_at`) an
+        all-black frame, ``near-clip`` the plain render (the window the near plane cuts into the
+        box's faces). For a camera outside every box both modes give the plain render."""
+        cam = self.camera_of(camera)
+        if inside not in INSIDE_MODES:
+            raise ValueError(f"inside must be one of {INSIDE_MODES}, got {inside!r}")
+        p = check_poses(self.scenario, np.asarray(pose, dtype=np.float64).reshape(1, -1), t, box=False)
+        rgb = self.renderer.image(cam, p[0], int(t), size=size)
+        if inside == "blind" and self.renderer.inside_obstacle(p)[0]:
+            rgb[:] = 0
+        return rgb
+
+    def _render(self, camera: Camera, poses: np.ndarray, t: int, inside: str) -> np.ndarray:
+        t0 = time.perf_counter()
+        counts = self.renderer.counts(camera, poses, t, inside=inside)
+        self.stats.render_seconds += time.perf_counter() - t0
+        self.stats.render_calls += 1
+        return (counts * camera.count_scale / self.face_areas).astype(np.float32)
+
+    # -- memo and disk --------------------------------------------------------------------------
+
+    def _table(self, camera: Camera, inside: str = "blind") -> _StateTable:
+        key = self.camera_key(camera, inside)
+        table = self._tables.get(key)
+        if table is None:
+            table = self._tables[key] = _StateTable(key, self._shape, self.n_faces)
+            self._load(table)
+        return table
+
+    def _refresh(self, table: _StateTable) -> bool:
+        """Load chunks that other processes wrote since this table was loaded; True if any."""
+        before = len(table.seen)
+        self._load(table)
+        return len(table.seen) > before
+
+    def _load(self, table: _StateTable) -> None:
+        """Read the table's new chunks from disk; compact them once there are many."""
+        if self._store is None:
+            return
+        loaded = []
+        for chunk in self._store.read_new(table.key, table.seen):
+            if chunk.kind == "states":
+                s = chunk.rows.astype(np.int64)
+                try:
+                    check_states(self.scenario, s)
+                except ValueError as exc:
+                    self._store.mark_corrupt(chunk.path, ValueError(f"state out of range: {exc}"))
+                    continue
+                table.values[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = chunk.values
+                table.known[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = True
+            else:
+                for r, v in zip(chunk.rows, chunk.values):
+                    table.poses[_pose_key(int(r[0]), r[1:])] = v
+            self.stats.disk_loaded += len(chunk.rows)
+            loaded.append(chunk.path)
+        if len(loaded) >= COMPACT_AT:
+            t, x, y, h = np.nonzero(table.known)
+            states = np.stack([x, y, h, t], axis=1).astype(np.int32)
+            merged = [("states", states, table.values[t, x, y, h])]
+            if table.poses:
+                rows = np.array([np.frombuffer(k, dtype=np.float64) for k in table.poses])
+                merged.append(("poses", rows, np.stack(list(table.poses.values()))))
+            table.seen.update(self._store.replace(table.key, merged, loaded))
+
+    def _persist(self, table: _StateTable, kind: str, rows: np.ndarray, values: np.ndarray) -> None:
+        """Write new answers as one chunk; a disk that refuses turns the disk cache off (logged)."""
+        if self._store is None or not len(rows):
+            return
+        try:
+            table.seen.add(self._store.write(table.key, kind, rows, values))
+        except OSError as exc:  # a full or read-only disk must not stop planning
+            if not self._quiet:
+                log.warning("greedy-perspectives: cannot write the oracle cache in %s (%s)", self.cache_dir, exc)
+            self.cache_dir, self._store = None, None
+
+    def lookup(self, robot: int | Camera, states: np.ndarray, inside: str = "blind") -> np.ndarray | None:
+        """:meth:`densities` from memory only: ``(n, n_faces) float32`` if every state ``(n, 4)``
+        (already validated) is memoised, else ``None``. Touches neither GL nor the disk, so a
+        caller that serialises access to the oracle may run it on any thread. It does not count
+        hits (the caller may combine several lookups into one answer)."""
+        table = self._tables.get(self.camera_key(self.camera_of(robot), inside))  # never creates one
+        if table is None:
+            return None
+        x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
+        if not table.known[t, x, y, h].all():
+            return None
+        return table.values[t, x, y, h]
+
+    def memo_size(self, camera: int | Camera) -> tuple[int, int]:
+        """``(discrete states, continuous poses)`` held in memory for ``camera`` (``inside="blind"``)."""
+        table = self._tables.get(self.camera_key(self.camera_of(camera)))
+        return (0, 0) if table is None else (int(table.known.sum()), len(table.poses))
+
+    def forget(self, camera: int | Camera, poses_only: bool = False) -> None:
+        """Drop ``camera``'s in-memory answers (all, or only the continuous poses; every inside
+        mode) to bound memory; answers on disk stay there and are reloaded or recomputed on
+        demand, never wrong."""
+        for inside in INSIDE_MODES:
+            key = self.camera_key(self.camera_of(camera), inside)
+            if poses_only:
+                table = self._tables.get(key)
+                if table is not None:
+                    table.poses.clear()
+                    table.seen = {n for n in table.seen if not n.startswith("poses-")}
+            else:
+                self._tables.pop(key, None)
+
+    # -- lifetime -------------------------------------------------------------------------------
+
+    def close(self) -> None:
+        """Release the renderer if the oracle owns it (the cache is already on disk); idempotent."""
+        if self._renderer is not None and self._owns_renderer:
+            self._renderer.close()
+        self._renderer = None
+
+    def __enter__(self) -> RewardOracle:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- rewards (old spellings; the maths is in greedy_perspectives.rewards) -------------------
+
+    view_reward = staticmethod(view_reward)
+    marginal_gain = staticmethod(marginal_gain)

@@ -1,0 +1,136 @@
+"""The entry points of ``plan``, ``sweep`` and ``reproduce``: each owns every resource it uses.
+
+- :func:`plan_runs` loads the scenario, validates the starts, builds one reward oracle, plans
+  each start in turn, records each run, and with ``out`` writes its JSON, CSV and bird's-eye PNG;
+- :func:`sweep_scenarios` builds the task list of scenarios x planners x starts x compats and
+  runs it with :func:`~.sweep.sweep`, then writes ``summary.csv``;
+- :func:`reproduce` does the same for the paper's experiments and then writes the report.
+
+Options (GL ``backend``, oracle ``cache_dir``, Ray ``address``) are arguments, passed on to every
+oracle and worker; ``None`` means the oracle's defaults (``$GREEDY_PERSPECTIVES_GL`` or auto,
+``$GREEDY_PERSPECTIVES_CACHE`` or ``~/.cache/greedy-perspectives``). Nothing here writes the
+environment. Bad arguments raise :class:`~.inputs.InputError`; progress of long work goes to the
+``greedy_perspectives.runs`` logger at INFO level.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from ..planners import PLANNERS
+from ..scenario import Scenario, load
+from .inputs import InputError, parse_starts
+from .record import run_record, run_stem, write_run
+from .summary import write_summary
+from .sweep import SweepReport, sweep
+from .tasks import PAPER_SCENARIOS, make_tasks, reproduce_tasks
+from .worker import run_plan
+
+__all__ = ["plan_runs", "sweep_scenarios", "reproduce", "Progress"]
+
+log = logging.getLogger("greedy_perspectives.runs")
+
+#: ``progress(done, total, stem)``: called once with ``done`` 0, then after every run of a sweep.
+Progress = Callable[[int, int, str], None]
+PathLike = str | os.PathLike[str]
+
+
+def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str | Sequence[int] = "0",
+              compat: str = "paper", out: PathLike | None = None, cache_dir: PathLike | None = None,
+              backend: str | None = None, on_start: Callable[[Scenario], None] | None = None,
+              on_record: Callable[[dict], None] | None = None) -> list[dict]:
+    """Plan ``scenario`` (a :class:`Scenario`, a shipped name or a path) with ``planner`` on each
+    of ``starts`` (``all``, ``K``, ``K-L``, ``K,L,...`` or a sequence; the formation ignores them)
+    and return the run records (``docs/cli.md``), in the order of the starts.
+
+    With ``out``, every run also writes ``out/<stem>.json``, ``.csv`` and a bird's-eye ``.png``.
+    ``on_start(scenario)`` is called once the arguments are valid, before planning;
+    ``on_record(record)`` after each run, as soon as it is written.
+    """
+    if planner not in PLANNERS:
+        raise InputError(f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}", "planner")
+    sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    if planner == "formation":
+        if sc.formation is None:
+            raise InputError(f"scenario {sc.name!r} has no formation section")
+        ks: list[int | None] = [None]
+    else:
+        ks = list(parse_starts(starts, sc.n_starts))
+    if on_start is not None:
+        on_start(sc)
+    from ..oracle import RewardOracle
+
+    records = []
+    with RewardOracle(sc, cache_dir=cache_dir, backend=backend) as oracle:
+        log.debug("plan %s: oracle cache %s", sc.name, oracle.cache_dir or "in memory only")
+        for k in ks:
+            result, metrics = run_plan(sc, oracle, planner, k, compat=compat)
+            rec = run_record(result, metrics, sc)
+            records.append(rec)
+            if out is not None:
+                from ..figures import birdseye
+
+                write_run(out, rec, result)
+                birdseye(sc, result, Path(out) / f"{run_stem(sc.name, planner, k, compat)}.png")
+            if on_record is not None:
+                on_record(rec)
+    return records
+
+
+def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequential",),
+                    starts: str | Sequence[int] = "all", compats: Sequence[str] = ("paper",),
+                    out: PathLike = "results", workers: int | None = None, force: bool = False,
+                    executor: str = "local", address: str | None = None, backend: str | None = None,
+                    cache_dir: PathLike | None = None, progress: Progress | None = None) -> SweepReport:
+    """Run ``planners`` x ``scenarios`` x ``starts`` x ``compats`` (group ``sweep``) into
+    ``out/runs`` with :func:`~.sweep.sweep` (resumable) and write ``out/summary.csv``.
+    ``starts`` other than ``all`` must exist in at least the scenario with the most starts;
+    each scenario runs the ones it has."""
+    specs = list(scenarios)
+    n_starts = max(load(s).n_starts for s in specs)
+    ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, n_starts)
+    tasks = make_tasks(specs, list(planners), ks, tuple(compats), group="sweep")
+    report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,
+                   progress=progress, cache_dir=cache_dir, address=address)
+    write_summary(out)
+    return report
+
+
+def _check_names(only: Sequence[str] | None) -> list[str] | None:
+    if only is None:
+        return None
+    names = [n.strip() for n in only if n.strip()]
+    bad = [n for n in names if n not in PAPER_SCENARIOS]
+    if bad:
+        raise InputError(f"unknown scenario(s) {', '.join(bad)}; expected some of {', '.join(PAPER_SCENARIOS)}",
+                         "only")
+    return names
+
+
+def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "all", scaling: bool = True,
+              figures: bool = True, out: PathLike = "results", workers: int | None = None, force: bool = False,
+              executor: str = "local", address: str | None = None, backend: str | None = None,
+              cache_dir: PathLike | None = None, progress: Progress | None = None,
+              on_swept: Callable[[SweepReport], None] | None = None) -> tuple[SweepReport, Path]:
+    """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
+    :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
+    ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
+    (with ``figures``) ``figures/``. Returns the sweep's report and the path of REPORT.md."""
+    names = _check_names(only)
+    ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
+    t0 = time.perf_counter()
+    tasks = reproduce_tasks(names, ks, scaling=scaling)
+    report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,
+                   progress=progress, cache_dir=cache_dir, address=address)
+    write_summary(out)
+    if on_swept is not None:
+        on_swept(report)
+    from ..report import write_report
+
+    path = write_report(out, figures=figures, sweep_seconds=time.perf_counter() - t0, progress=log.info,
+                        backend=backend)
+    return report, path

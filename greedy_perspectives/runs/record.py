@@ -1,0 +1,128 @@
+"""The record of one run: its JSON object, its per-step CSV and the file stem they are written under.
+
+A run is one planner on one scenario and start configuration. :func:`run_record` turns its
+:class:`~greedy_perspectives.planners.PlanResult` and :class:`~greedy_perspectives.metrics.RunMetrics`
+into the JSON object documented in ``docs/cli.md`` (a stable interface: keys are only ever added);
+:func:`write_run` writes that JSON and a per-step CSV atomically, the CSV first, so a run counts as
+done exactly when its JSON exists. Floats are written with ``repr`` (round-trip exact); non-finite
+floats become ``null``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..files import write_json_atomic, write_text_atomic
+from ..metrics import RunMetrics
+from ..planners import PlanResult
+from ..scenario import Scenario
+
+__all__ = ["run_stem", "run_record", "write_run", "run_dir"]
+
+
+def run_stem(scenario: str, planner: str, start: int | None, compat: str, robots: int | None = None) -> str:
+    """File name stem of a run: ``split-sequential-3``, ``large-sequential-k05-2``,
+    ``split-formation-authors-code`` (``<scenario>-<planner>[-k<robots>][-<start>][-<compat>]``)."""
+    s = f"{scenario}-{planner}" + ("" if robots is None else f"-k{robots:02d}") + ("" if start is None else f"-{start}")
+    return s + ("" if compat == "paper" else f"-{compat}")
+
+
+def run_dir(out: str | os.PathLike[str]) -> Path:
+    """Where a sweep writes its runs: ``<out>/runs``."""
+    return Path(out) / "runs"
+
+
+def _clean(x: Any) -> Any:
+    """``x`` with numpy scalars made Python numbers and non-finite floats made ``None`` (JSON-safe)."""
+    if isinstance(x, float):
+        return x if math.isfinite(x) else None
+    if isinstance(x, (np.floating,)):
+        return _clean(float(x))
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, dict):
+        return {k: _clean(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_clean(v) for v in x]
+    return x
+
+
+def _trajectories(result: PlanResult) -> list[dict]:
+    """Per robot: name, camera tilt (rad), poses (H x [x, y, z, yaw] in m, m, m, rad), states, flags."""
+    robots = []
+    for r in result.robots:
+        entry: dict[str, Any] = {"name": r.name, "tilt": r.camera.tilt, "poses": np.round(r.poses, 9).tolist(),
+                                 "states_explored": int(r.states_explored)}
+        if r.states is not None:
+            entry["states"] = r.states.tolist()
+        if r.stationary is not None:
+            entry["stationary"] = r.stationary.astype(int).tolist()
+        robots.append(entry)
+    return robots
+
+
+def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> dict:
+    """The JSON object of one run (``docs/cli.md``); ``scenario`` is the one the run planned on."""
+    rec = {
+        "scenario": result.scenario,
+        "planner": result.planner,
+        "start": result.start,
+        "compat": result.compat,
+        "per_robot_view_reward": metrics.per_robot_view_reward,
+        "view_reward": [float(v) for v in result.view_reward],
+        "mean_view_reward": metrics.mean_view_reward,
+        "objective": result.objective,
+        "stationary_reward": result.stationary_reward,
+        "collision_rate": metrics.collision_rate,
+        "env_collisions": metrics.env_collisions,
+        "inter_robot_collisions": metrics.inter_robot_collisions,
+        "robots": metrics.robots,
+        "robots_counted": metrics.robots_counted,
+        "averaging": metrics.averaging,
+        "seconds": dict(result.timings),
+        "states_explored": list(metrics.states_explored),
+        "cache": dict(result.cache),
+        "info": result.info,
+        "trajectories": _trajectories(result),
+        "version": __version__,
+    }
+    return _clean(rec)
+
+
+def _csv_text(result: PlanResult) -> str:
+    """Per-step CSV: t, R_v(t), and each robot's pose (and state) at t."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    head = ["t", "view_reward"]
+    for r in result.robots:
+        head += [f"{r.name}.{k}" for k in ("x", "y", "z", "yaw")]
+        if r.states is not None:
+            head += [f"{r.name}.{k}" for k in ("cx", "cy", "heading")]
+    w.writerow(head)
+    for t in range(result.horizon):
+        row: list[Any] = [t, repr(float(result.view_reward[t]))]
+        for r in result.robots:
+            row += [repr(float(v)) for v in r.poses[t]]
+            if r.states is not None:
+                row += [int(v) for v in r.states[t]]
+        w.writerow(row)
+    return buf.getvalue()
+
+
+def write_run(folder: str | os.PathLike[str], record: dict, result: PlanResult,
+              stem: str | None = None) -> tuple[Path, Path]:
+    """Write ``<stem>.json`` and ``<stem>.csv`` into ``folder`` atomically; returns their paths."""
+    folder = Path(folder)
+    stem = stem or run_stem(record["scenario"], record["planner"], record["start"], record["compat"])
+    js, cs = folder / f"{stem}.json", folder / f"{stem}.csv"
+    write_text_atomic(cs, _csv_text(result))
+    write_json_atomic(js, record)  # last: a run counts as done once its JSON exists
+    return js, cs

@@ -1,0 +1,435 @@
+"""Scenario values, and the one home of the state and pose bounds.
+
+The frozen value types (:class:`Camera`, :class:`World`, :class:`Scenario`, ...) carry their units
+in their field comments; arrays inside them are read-only. Conventions (``../shared/REFERENCE.md``,
+"World" and "Discrete planning model"):
+
+- height-map cell ``map[i, j]`` is the solid box ``x in [i, i+1) g, y in [j, j+1) g, z in [0, h]``;
+- a cell is blocked for the robots when its height is ``>= flight_altitude``;
+- heading ``k`` of ``K`` is the yaw ``2 pi k / K``; at yaw 0 a camera looks along world ``+y``;
+- a start pose ``(x, y, z, theta)`` becomes the state ``(floor(x/g), floor(y/g), h)`` with ``h`` =
+  ``theta / (2 pi / K)`` truncated toward zero and wrapped into ``0..K-1`` (the authors' rule).
+
+Bounds: :func:`check_states` takes ``(n, 4)`` integer rows ``x, y, heading, t`` in
+``0..nx-1, 0..ny-1, 0..K-1, 0..horizon-1``; :func:`check_poses` takes ``(n, 4)`` rows ``x, y, z,
+yaw`` at a step ``t`` or ``(n, 5)`` rows ``x, y, z, yaw, t``: finite, ``t`` an integer in
+``0..horizon-1`` and, with ``box=True``, ``0 <= x <= nx g``, ``0 <= y <= ny g``,
+``0 <= z <= MAX_ALTITUDE``, ``|yaw| <= MAX_ABS_YAW``. Tie-break: a non-finite value is the first in
+row-major order; an out-of-bounds one is the first row of the first column (in column order)
+holding one. The error, a :class:`BoundsError` (``ValueError``), carries ``row``, ``column`` and
+``detail`` so a caller names the place in its own terms (the service: ``views[0].states[3][1]``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
+
+# ----------------------------------------------------------------------------------------------
+# Named defaults and limits (each with its unit and reason)
+# ----------------------------------------------------------------------------------------------
+
+DEFAULT_RENDER_SCALE = 0.1  # 1: render 4000 x 3000 px as 400 x 300, counts x 100 (docs/scenarios.md)
+DEFAULT_NEAR = 0.1  # m: near clipping distance of a camera
+DEFAULT_FAR = 1000.0  # m: far clipping distance, beyond any shipped map
+MAX_ALTITUDE = 1000.0  # m: poses need 0 <= z <= this (catches millimetres given for metres)
+MAX_ABS_YAW = 100.0  # rad: poses need |yaw| <= this (about 16 turns; catches degrees for radians)
+
+# Tolerance for "within the maximum translation / rotation" comparisons, so that a bound written
+# as 0.7854 admits the heading step 2 pi / 8 = 0.785398... and sqrt(2) is admitted by 1.4143.
+_BOUND_TOL = 1e-6
+
+STATE_COLUMNS = ("x", "y", "heading", "t")
+POSE_COLUMNS = ("x", "y", "z", "yaw", "t")
+
+
+# ----------------------------------------------------------------------------------------------
+# Values
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A pinhole camera with the principal point at the image centre (REFERENCE.md, "Robots and cameras").
+
+    ``tilt`` rotates the camera about the robot's x axis, in rad from straight down: 0 looks
+    down, pi/2 looks at the horizon along the robot's +y. Views are rendered at
+    ``render_scale`` of the image size and pixel counts are multiplied by ``1 / render_scale**2``.
+    """
+
+    focal: float  # px, full resolution
+    width: int  # px, full resolution
+    height: int  # px, full resolution
+    tilt: float  # rad from straight down
+    render_scale: float = DEFAULT_RENDER_SCALE  # rendered size / full size
+    near: float = DEFAULT_NEAR  # m
+    far: float = DEFAULT_FAR  # m
+
+    @property
+    def render_size(self) -> tuple[int, int]:
+        """``(width, height)`` in px of the rendered (scaled) image."""
+        return (max(1, round(self.width * self.render_scale)), max(1, round(self.height * self.render_scale)))
+
+    @property
+    def fov_y(self) -> float:
+        """Vertical field of view in rad: ``2 atan(height / 2 / focal)``."""
+        return 2.0 * math.atan(0.5 * self.height / self.focal)
+
+    @property
+    def aspect(self) -> float:
+        """``width / height`` (dimensionless)."""
+        return self.width / self.height
+
+    @property
+    def count_scale(self) -> float:
+        """Factor from a rendered pixel count to a full-resolution one: ``1 / render_scale**2``,
+        computed from the actual sizes (4000 / 400 * 3000 / 300 = 100 exactly for the paper's
+        cameras, where ``1 / 0.1**2`` would be 99.99999999999999)."""
+        rw, rh = self.render_size
+        return (self.width / rw) * (self.height / rh)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box actor, centred on its trajectory point and standing on z = 0."""
+
+    width: float  # m, along the actor's x axis
+    length: float  # m, along the actor's y axis
+    height: float  # m
+
+    kind = "box"
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """A polygonal cylinder actor (the paper's "polygonal cylinders") with ``sides`` flat sides."""
+
+    radius: float  # m, circumradius of the polygon
+    height: float  # m
+    sides: int
+
+    kind = "cylinder"
+
+
+@dataclass(frozen=True, eq=False)
+class Actor:
+    """One actor: a shape and one pose ``[x, y, theta]`` per time step."""
+
+    name: str
+    shape: Box | Cylinder
+    trajectory: np.ndarray  # (horizon, 3) float64: x (m), y (m), theta (rad)
+
+
+@dataclass(frozen=True)
+class Robot:
+    """One robot: its camera, and optionally a start pose of its own (used when no CSV is given)."""
+
+    name: str
+    camera: Camera
+    start: tuple[float, float, float, float] | None = None  # x, y, z (m), theta (rad)
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """The static world: a 2.5-D height map on a square grid, the flight altitude and the clock."""
+
+    height_map: np.ndarray  # (nx, ny) float64, metres
+    grid_size: float  # m
+    flight_altitude: float  # m
+    time_step: float  # s
+    horizon: int  # number of time steps (one actor pose and one view per step)
+    height_map_file: str = ""
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """``(nx, ny)`` cells."""
+        return tuple(self.height_map.shape)
+
+    @property
+    def blocked(self) -> np.ndarray:
+        """``(nx, ny) bool``: cells a robot may not enter (height >= flight altitude)."""
+        return self.height_map >= self.flight_altitude
+
+    @property
+    def blocks_flight(self) -> bool:
+        """Whether any obstacle reaches the flight altitude (Table I, "Env Collision")."""
+        return bool(self.blocked.any())
+
+    def cell_of(self, x: float, y: float) -> tuple[int, int]:
+        """The grid cell holding the point ``(x, y)`` (m)."""
+        return (math.floor(x / self.grid_size), math.floor(y / self.grid_size))
+
+    def cell_centre(self, i: int, j: int) -> tuple[float, float, float]:
+        """The pose position (m) of a state in cell ``(i, j)``: the cell centre at the flight altitude."""
+        g = self.grid_size
+        return ((i + 0.5) * g, (j + 0.5) * g, self.flight_altitude)
+
+
+@dataclass(frozen=True)
+class MotionModel:
+    """Per-step motion bounds (paper section "Motion Model").
+
+    ``max_translation`` (m) and ``max_heading_change`` (rad) bound one time step; when the
+    scenario gives velocities instead they have been multiplied by the time step (``source``
+    says which form the file used).
+    """
+
+    headings: int
+    max_translation: float  # m per step
+    max_heading_change: float  # rad per step
+    source: str = "per-step"  # "per-step" or "velocity"
+
+    def translations(self, grid_size: float) -> np.ndarray:
+        """``(n, 2) int64`` cell offsets ``(dx, dy)`` within ``max_translation``, stay first.
+
+        Order (part of the documented tie-break rule): by squared length, then dx, then dy.
+        """
+        r = int(math.floor(self.max_translation / grid_size + _BOUND_TOL))
+        offsets = [
+            (dx, dy)
+            for dx in range(-r, r + 1)
+            for dy in range(-r, r + 1)
+            if math.hypot(dx, dy) * grid_size <= self.max_translation * (1 + _BOUND_TOL) + _BOUND_TOL
+        ]
+        offsets.sort(key=lambda d: (d[0] * d[0] + d[1] * d[1], d[0], d[1]))
+        return np.array(offsets, dtype=np.int64).reshape(-1, 2)
+
+    def heading_changes(self) -> np.ndarray:
+        """``(n,) int64`` heading steps within ``max_heading_change``, ordered 0, -1, +1, -2, ..."""
+        step = 2.0 * math.pi / self.headings
+        kmax = int(math.floor(self.max_heading_change / step + _BOUND_TOL))
+        kmax = min(kmax, self.headings // 2)
+        out: list[int] = [0]
+        for k in range(1, kmax + 1):
+            for s in (-k, k):
+                if s % self.headings not in [o % self.headings for o in out]:
+                    out.append(s)
+        return np.array(out, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Settings of the sequential planners (paper eq. stationary; Alg. 1)."""
+
+    stationary_reward: float = 100.0  # epsilon of eq. stationary, per robot per step without translation
+    inter_robot_constraints: bool = True
+    round_robin_iterations: int = 5
+
+
+@dataclass(frozen=True)
+class FormationSettings:
+    """Settings of the formation baseline (paper section "Formation Planning")."""
+
+    robots_per_actor: int
+    radius: float  # m
+    height: float  # m
+    camera: Camera
+    orientations: int = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated scenario. ``starts`` holds every start configuration as ``(n_robots, 4)`` poses."""
+
+    name: str
+    description: str
+    world: World
+    motion: MotionModel
+    actors: tuple[Actor, ...]
+    robots: tuple[Robot, ...]
+    planner: PlannerSettings
+    formation: FormationSettings | None
+    starts: tuple[np.ndarray, ...]  # each (n_robots, 4) float64: x, y, z (m), theta (rad)
+    path: str = ""
+    starts_file: str = ""
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.robots)
+
+    @property
+    def n_actors(self) -> int:
+        return len(self.actors)
+
+    @property
+    def horizon(self) -> int:
+        return self.world.horizon
+
+    @property
+    def n_starts(self) -> int:
+        return len(self.starts)
+
+    def start_poses(self, k: int = 0) -> np.ndarray:
+        """``(n_robots, 4) float64`` start poses of configuration ``k``."""
+        if not 0 <= k < len(self.starts):
+            raise IndexError(f"start configuration {k} out of range 0..{len(self.starts) - 1}")
+        return self.starts[k]
+
+    def start_states(self, k: int = 0) -> np.ndarray:
+        """``(n_robots, 3) int64`` discrete start states ``(x, y, heading)`` of configuration ``k``."""
+        return start_state_of(self.start_poses(k), self.world.grid_size, self.motion.headings)
+
+    def with_robots(self, n: int) -> Scenario:
+        """The same scenario with only its first ``n`` robots (the paper's scaling experiment)."""
+        if not 1 <= n <= self.n_robots:
+            raise ValueError(f"n must be in 1..{self.n_robots}, got {n}")
+        return replace(self, robots=self.robots[:n], starts=tuple(_readonly(s[:n]) for s in self.starts))
+
+
+def start_state_of(poses: np.ndarray, grid_size: float, headings: int) -> np.ndarray:
+    """Discrete states ``(n, 3) int64`` of continuous poses ``(n, >=4)``: the authors' rounding rule."""
+    poses = np.asarray(poses, dtype=np.float64)
+    ij = np.floor(poses[:, :2] / grid_size).astype(np.int64)
+    h = np.trunc(poses[:, 3] / (2.0 * math.pi / headings)).astype(np.int64) % headings
+    return np.concatenate([ij, h[:, None]], axis=1)
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, copy=True)
+    a.flags.writeable = False
+    return a
+
+
+# ----------------------------------------------------------------------------------------------
+# Bounds of states and poses
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Bound:
+    """The closed range ``lo..hi`` of one column; ``reason`` names what a value outside it means.
+
+    State bounds are ``int`` (shown as ``0..29``), pose bounds ``float`` (shown with ``:g``);
+    ``integer`` says the column's values are shown as integers.
+    """
+
+    name: str
+    lo: int | float
+    hi: int | float
+    reason: str
+    integer: bool
+
+    @property
+    def range_text(self) -> str:
+        """``"0..29"`` (states, ``str``) or ``"-100..100"`` (poses, ``:g``)."""
+        return "..".join(str(v) if isinstance(v, int) else f"{v:g}" for v in (self.lo, self.hi))
+
+    def shown(self, value: Any) -> str:
+        """``value`` as the messages show it: an integer, or ``:g``."""
+        return str(int(value)) if self.integer else f"{value:g}"
+
+
+class BoundsError(ValueError):
+    """A state or pose value outside its bounds: row ``row`` (0-based), column ``column`` (0-based,
+    named ``name``) of ``kind`` (``"states"`` or ``"poses"``). ``detail`` is the message without the
+    place (``off the map: y must be in 0..29, got 30``); ``str()`` is ``states[row][column]: detail``."""
+
+    def __init__(self, kind: str, row: int, column: int, name: str, value: Any, detail: str):
+        super().__init__(f"{kind}[{row}][{column}]: {detail}")
+        self.kind, self.row, self.column, self.name, self.value, self.detail = kind, row, column, name, value, detail
+
+
+def state_bounds(scenario: Scenario) -> tuple[Bound, ...]:
+    """The bounds of the columns ``x, y, heading, t`` of a discrete state."""
+    nx, ny = scenario.world.shape
+    return (Bound("x", 0, nx - 1, "off the map", True), Bound("y", 0, ny - 1, "off the map", True),
+            Bound("heading", 0, scenario.motion.headings - 1, "not a heading", True),
+            Bound("t", 0, scenario.horizon - 1, "time step out of range", True))
+
+
+def pose_bounds(scenario: Scenario, box: bool = True, with_t: bool = True) -> tuple[Bound, ...]:
+    """The bounds of the columns ``x, y, z, yaw`` (``box``) and ``t`` (``with_t``) of a pose."""
+    nx, ny = scenario.world.shape
+    g = scenario.world.grid_size
+    out: list[Bound] = []
+    if box:
+        out += [Bound("x", 0.0, float(nx * g), "off the map", False),
+                Bound("y", 0.0, float(ny * g), "off the map", False),
+                Bound("z", 0.0, MAX_ALTITUDE, "altitude out of range", False),
+                Bound("yaw", -MAX_ABS_YAW, MAX_ABS_YAW, "yaw out of range", False)]
+    if with_t:
+        out.append(Bound("t", 0.0, float(scenario.horizon - 1), "time step out of range", True))
+    return tuple(out)
+
+
+def _check_bounds(kind: str, rows: np.ndarray, bounds: tuple[Bound, ...], columns: tuple[int, ...]) -> None:
+    """Raise :class:`BoundsError` for the first row of the first column (in order) outside its bound."""
+    for bound, col in zip(bounds, columns):
+        values = rows[:, col]
+        bad = (values < bound.lo) | (values > bound.hi)
+        if bad.any():
+            i = int(np.argmax(bad))
+            v = values[i]
+            detail = f"{bound.reason}: {bound.name} must be in {bound.range_text}, got {bound.shown(v)}"
+            raise BoundsError(kind, i, col, bound.name, v, detail)
+
+
+def check_states(scenario: Scenario, states: ArrayLike) -> np.ndarray:
+    """``states`` as an ``(n, 4)`` integer array ``x, y, heading, t`` (cells, heading steps, time
+    steps), checked against :func:`state_bounds`; returned as given (``np.asarray``, dtype kept).
+
+    Raises ``ValueError`` for a wrong shape or a non-integer dtype, :class:`BoundsError` for the
+    first value out of bounds (first column in order, then first row).
+    """
+    arr = np.asarray(states)
+    if arr.ndim != 2 or arr.shape[1] != 4 or not np.issubdtype(arr.dtype, np.integer):
+        raise ValueError(f"states must be an (n, 4) integer array x, y, heading, t; got {arr.dtype} {arr.shape}")
+    _check_bounds("states", arr, state_bounds(scenario), (0, 1, 2, 3))
+    return arr
+
+
+def check_time_step(t: Any, horizon: int) -> int:
+    """``t`` as an ``int`` in ``0..horizon-1``; ``ValueError`` otherwise (a bool is not a time step)."""
+    if isinstance(t, (bool, np.bool_)) or not isinstance(t, (int, np.integer)):
+        raise ValueError(f"time step must be an integer, got {t!r}")
+    if not 0 <= t < horizon:
+        raise ValueError(f"time step {t} out of range 0..{horizon - 1}")
+    return int(t)
+
+
+def check_pose_array(poses: ArrayLike, columns: int = 4) -> np.ndarray:
+    """``poses`` as a finite ``(n, columns) float64`` array (``x, y, z, yaw`` in m, m, m, rad, and a
+    fifth column ``t`` when ``columns`` is 5). Raises ``ValueError`` for a wrong shape,
+    :class:`BoundsError` for the first non-finite value (row-major) and, with a ``t`` column, for
+    the first ``t`` that is not an integer."""
+    arr = np.asarray(poses, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != columns:
+        names = ", ".join(POSE_COLUMNS[:columns])
+        raise ValueError(f"poses must be an (n, {columns}) array {names}; got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, c = (int(v) for v in np.argwhere(bad)[0])
+        name = POSE_COLUMNS[c]
+        raise BoundsError("poses", i, c, name, arr[i, c], f"{name} must be a finite number, got {arr[i, c]!r}")
+    if columns == 5:
+        t = arr[:, 4]
+        frac = t != np.floor(t)
+        if frac.any():
+            i = int(np.argmax(frac))
+            raise BoundsError("poses", i, 4, "t", t[i], f"t must be an integer, got {t[i]!r}")
+    return arr
+
+
+def check_poses(scenario: Scenario, poses: ArrayLike, t: int | None = None, *, box: bool = True) -> np.ndarray:
+    """Continuous poses checked against ``scenario``, as a ``float64`` array.
+
+    With ``t`` (a time step): ``poses`` is ``(n, 4)`` ``x, y, z, yaw`` (m, m, m, rad) and ``t`` must
+    be an integer in ``0..horizon-1`` (:func:`check_time_step`). Without: ``poses`` is ``(n, 5)``
+    ``x, y, z, yaw, t`` with integral ``t``. Every value must be finite
+    (:func:`check_pose_array`). ``box=True`` also requires :func:`pose_bounds`' box
+    (``0 <= x <= nx g``, ``0 <= y <= ny g``, ``0 <= z <= MAX_ALTITUDE``, ``|yaw| <= MAX_ABS_YAW``);
+    ``box=False`` lets a camera stand anywhere (the oracle renders what it sees).
+    """
+    arr = check_pose_array(poses, 4 if t is not None else 5)
+    if t is not None:
+        check_time_step(t, scenario.horizon)
+    bounds = pose_bounds(scenario, box=box, with_t=t is None)
+    columns = ((0, 1, 2, 3) if box else ()) + ((4,) if t is None else ())
+    _check_bounds("poses", arr, bounds, columns)
+    return arr

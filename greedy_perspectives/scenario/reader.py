@@ -1,0 +1,410 @@
+"""Reading and validating a scenario file (the format: ``docs/scenarios.md``).
+
+:func:`load` resolves a path or a shipped name (:func:`~.catalog.resolve`), parses the YAML and
+hands the mapping to :func:`from_dict`, which validates it section by section and returns a frozen
+:class:`~.model.Scenario`. Relative files (the height map, the starts CSV) resolve against the
+scenario file's folder.
+
+Every problem is reported as one :class:`~greedy_perspectives.errors.ScenarioError` naming the
+file and the key path (``actors[1].trajectory: 14 poses, horizon is 15``). Unknown keys are
+rejected before anything in their mapping is read, with a did-you-mean suggestion, so a misspelt
+required key is reported as misspelt, not as missing. Booleans are never numbers; numbers must be
+finite; an *integer* also accepts a float with no fractional part.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ..errors import ScenarioError
+from .catalog import resolve
+from .model import (
+    DEFAULT_FAR,
+    DEFAULT_NEAR,
+    DEFAULT_RENDER_SCALE,
+    Actor,
+    Box,
+    Camera,
+    Cylinder,
+    FormationSettings,
+    MotionModel,
+    PlannerSettings,
+    Robot,
+    Scenario,
+    World,
+    _readonly,
+)
+from .starts import _check_starts, _csv_line, read_starts_csv
+
+__all__ = ["load", "from_dict"]
+
+# ----------------------------------------------------------------------------------------------
+# Validation helpers
+# ----------------------------------------------------------------------------------------------
+
+_MISSING = object()
+
+
+def _type_name(v: Any) -> str:
+    return type(v).__name__
+
+
+def _show(v: Any) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+class _Node:
+    """A mapping being read, with its key path for messages."""
+
+    def __init__(self, data: Any, path: str, file: str):
+        self.file = file
+        self.path = path
+        if not isinstance(data, Mapping):
+            raise ScenarioError(file, path or "(top level)",
+                                f"expected a mapping, got {_show(data)} ({_type_name(data)})")
+        self.data = data
+
+    def key(self, k: str) -> str:
+        return f"{self.path}.{k}" if self.path else k
+
+    def error(self, k: str, message: str) -> ScenarioError:
+        return ScenarioError(self.file, self.key(k), message)
+
+    def raw(self, k: str, default: Any = _MISSING, expected: str = "") -> Any:
+        if k not in self.data or self.data[k] is None:
+            if default is _MISSING:
+                raise self.error(k, f"missing ({expected})" if expected else "missing")
+            return default
+        return self.data[k]
+
+    def number(self, k: str, *, default: Any = _MISSING, minimum: float | None = None,
+               positive: bool = False, integer: bool = False) -> Any:
+        if default is not _MISSING and self.data.get(k) is None:
+            return default
+        v = self.raw(k, _MISSING, _expected(integer, minimum, positive))
+        return _check_number(v, self.file, self.key(k), integer=integer, minimum=minimum, positive=positive)
+
+    def boolean(self, k: str, default: Any = _MISSING) -> bool:
+        v = self.raw(k, default, "true or false")
+        if not isinstance(v, bool):
+            raise self.error(k, f"expected true or false, got {_show(v)} ({_type_name(v)})")
+        return v
+
+    def string(self, k: str, default: Any = _MISSING) -> str:
+        v = self.raw(k, default, "a string")
+        if not isinstance(v, str):
+            raise self.error(k, f"expected a string, got {_show(v)} ({_type_name(v)})")
+        return v
+
+    def child(self, k: str, default: Any = _MISSING) -> _Node | None:
+        v = self.raw(k, default, "a mapping")
+        if v is None:
+            return None
+        return _Node(v, self.key(k), self.file)
+
+    def section(self, k: str) -> _Node:
+        """The required mapping ``k`` (missing: the error of :meth:`child`)."""
+        node = self.child(k)
+        assert node is not None  # child() without a default raises for a missing key
+        return node
+
+    def items(self, k: str, expected: str) -> list[Any]:
+        v = self.raw(k, _MISSING, expected)
+        if not isinstance(v, list):
+            raise self.error(k, f"expected {expected}, got {_show(v)} ({_type_name(v)})")
+        return v
+
+    def check(self, allowed: Sequence[str]) -> None:
+        """Reject keys not in ``allowed``, with a did-you-mean suggestion (before anything is read,
+        so a misspelt required key is reported as misspelt, not as missing)."""
+        for k in self.data:
+            if k not in allowed:
+                name = str(k)
+                close = difflib.get_close_matches(name, list(allowed), n=1, cutoff=0.6)
+                hint = f" (did you mean '{close[0]}'?)" if close else f" (expected one of: {', '.join(allowed)})"
+                raise ScenarioError(self.file, self.key(name), f"unknown key{hint}")
+
+
+def _expected(integer: bool, minimum: float | None, positive: bool) -> str:
+    what = "an integer" if integer else "a number"
+    if positive:
+        return f"{what} > 0"
+    if minimum is not None:
+        return f"{what} >= {minimum:g}"
+    return what
+
+
+def _check_number(v: Any, file: str, key: str, *, integer: bool = False, minimum: float | None = None,
+                  positive: bool = False) -> Any:
+    expected = _expected(integer, minimum, positive)
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise ScenarioError(file, key, f"expected {expected}, got {_show(v)} ({_type_name(v)})")
+    if isinstance(v, float) and not math.isfinite(v):
+        raise ScenarioError(file, key, f"must be finite, got {v}")
+    if integer:
+        if isinstance(v, float):
+            if not v.is_integer():
+                raise ScenarioError(file, key, f"expected {expected}, got {v}")
+            v = int(v)
+    else:
+        v = float(v)
+    if positive and not v > 0:
+        raise ScenarioError(file, key, f"must be > 0, got {v:g}")
+    if minimum is not None and v < minimum:
+        raise ScenarioError(file, key, f"must be >= {minimum:g}, got {v:g}")
+    return v
+
+
+def _number_list(v: Any, file: str, key: str, length: int, what: str) -> list[float]:
+    if not isinstance(v, (list, tuple)) or len(v) != length:
+        raise ScenarioError(file, key, f"expected {what} ({length} numbers), got {_show(v)}")
+    return [_check_number(x, file, f"{key}[{i}]") for i, x in enumerate(v)]
+
+
+# ----------------------------------------------------------------------------------------------
+# Sections
+# ----------------------------------------------------------------------------------------------
+
+_TOP_KEYS = ("name", "description", "world", "motion", "actors", "robots", "planner", "formation", "starts")
+_WORLD_KEYS = ("height_map", "grid_size", "flight_altitude", "time_step", "horizon")
+_MOTION_KEYS = ("headings", "max_translation", "max_heading_change", "max_speed", "max_yaw_rate")
+_CAMERA_KEYS = ("focal", "width", "height", "tilt", "render_scale", "near", "far")
+_ACTOR_KEYS = ("name", "shape", "trajectory")
+_ROBOT_KEYS = ("name", "camera", "start")
+_PLANNER_KEYS = ("stationary_reward", "inter_robot_constraints", "round_robin_iterations")
+_FORMATION_KEYS = ("robots_per_actor", "radius", "height", "orientations", "camera")
+_SHAPE_KEYS = {"box": ("type", "width", "length", "height"), "cylinder": ("type", "radius", "height", "sides")}
+
+
+def _camera(node: _Node) -> Camera:
+    node.check(_CAMERA_KEYS)
+    cam = Camera(
+        focal=node.number("focal", positive=True),
+        width=node.number("width", positive=True, integer=True),
+        height=node.number("height", positive=True, integer=True),
+        tilt=node.number("tilt"),
+        render_scale=node.number("render_scale", default=DEFAULT_RENDER_SCALE, positive=True),
+        near=node.number("near", default=DEFAULT_NEAR, positive=True),
+        far=node.number("far", default=DEFAULT_FAR, positive=True),
+    )
+    if cam.far <= cam.near:
+        raise node.error("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
+    if cam.render_scale > 1:
+        raise node.error("render_scale", f"must be <= 1, got {cam.render_scale:g}")
+    return cam
+
+
+def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
+    rel = node.string("height_map")
+    path = base / rel
+    key = node.key("height_map")
+    if not path.is_file():
+        raise ScenarioError(node.file, key, f"file not found: {path}")
+    try:
+        hm = np.load(path, allow_pickle=False)
+    except Exception as exc:  # numpy raises several types for unreadable files
+        raise ScenarioError(node.file, key, f"cannot read {path} as a .npy array ({exc})") from None
+    if not isinstance(hm, np.ndarray) or hm.ndim != 2:
+        shape = getattr(hm, "shape", None)
+        raise ScenarioError(node.file, key, f"{path}: expected a 2-D array, got shape {shape}")
+    if hm.size == 0:
+        raise ScenarioError(node.file, key, f"{path}: the height map is empty")
+    if not np.issubdtype(hm.dtype, np.number) or np.issubdtype(hm.dtype, np.complexfloating):
+        raise ScenarioError(node.file, key, f"{path}: expected real numbers, got dtype {hm.dtype}")
+    hm = hm.astype(np.float64)
+    if not np.isfinite(hm).all():
+        i, j = np.argwhere(~np.isfinite(hm))[0]
+        raise ScenarioError(node.file, key, f"{path}: heights must be finite, cell [{i}, {j}] is {hm[i, j]}")
+    if (hm < 0).any():
+        i, j = np.argwhere(hm < 0)[0]
+        raise ScenarioError(node.file, key, f"{path}: heights must be >= 0, cell [{i}, {j}] is {hm[i, j]:g}")
+    return _readonly(hm), rel
+
+
+def _world(node: _Node, base: Path) -> World:
+    node.check(_WORLD_KEYS)
+    hm, rel = _height_map(node, base)
+    world = World(
+        height_map=hm,
+        grid_size=node.number("grid_size", default=1.0, positive=True),
+        flight_altitude=node.number("flight_altitude", positive=True),
+        time_step=node.number("time_step", positive=True),
+        horizon=node.number("horizon", minimum=1, integer=True),
+        height_map_file=rel,
+    )
+    return world
+
+
+def _motion(node: _Node, time_step: float) -> MotionModel:
+    node.check(_MOTION_KEYS)
+    headings = node.number("headings", minimum=1, integer=True)
+    per_step = [k for k in ("max_translation", "max_heading_change") if k in node.data]
+    velocity = [k for k in ("max_speed", "max_yaw_rate") if k in node.data]
+    if per_step and velocity:
+        raise node.error(velocity[0], f"give either max_translation/max_heading_change (per step) or "
+                                      f"max_speed/max_yaw_rate (per second), not both (found {per_step[0]})")
+    if velocity:
+        speed = node.number("max_speed", minimum=0)
+        yaw_rate = node.number("max_yaw_rate", minimum=0)
+        motion = MotionModel(headings, speed * time_step, yaw_rate * time_step, "velocity")
+    else:
+        motion = MotionModel(headings, node.number("max_translation", minimum=0),
+                             node.number("max_heading_change", minimum=0), "per-step")
+    return motion
+
+
+def _shape(node: _Node) -> Box | Cylinder:
+    kind = node.string("type")
+    if kind not in _SHAPE_KEYS:
+        close = difflib.get_close_matches(kind, list(_SHAPE_KEYS), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise node.error("type", f"expected 'box' or 'cylinder', got {kind!r}{hint}")
+    node.check(_SHAPE_KEYS[kind])
+    if kind == "box":
+        shape: Box | Cylinder = Box(node.number("width", positive=True), node.number("length", positive=True),
+                                    node.number("height", positive=True))
+    else:
+        shape = Cylinder(node.number("radius", positive=True), node.number("height", positive=True),
+                         node.number("sides", minimum=3, integer=True))
+    return shape
+
+
+def _actor(node: _Node, index: int, horizon: int) -> Actor:
+    node.check(_ACTOR_KEYS)
+    name = node.string("name", default=f"actor{index}")
+    shape = _shape(node.section("shape"))
+    traj = node.items("trajectory", "a list of [x, y, theta] poses")
+    key = node.key("trajectory")
+    if len(traj) != horizon:
+        raise ScenarioError(node.file, key, f"{len(traj)} poses, horizon is {horizon}")
+    poses = [_number_list(p, node.file, f"{key}[{i}]", 3, "[x, y, theta]") for i, p in enumerate(traj)]
+    return Actor(name=name, shape=shape, trajectory=_readonly(np.array(poses, dtype=np.float64).reshape(horizon, 3)))
+
+
+def _robot(node: _Node, index: int) -> Robot:
+    node.check(_ROBOT_KEYS)
+    name = node.string("name", default=f"robot{index}")
+    camera = _camera(node.section("camera"))
+    start = node.raw("start", None)
+    if start is not None:
+        start = tuple(_number_list(start, node.file, node.key("start"), 4, "[x, y, z, theta]"))
+    return Robot(name=name, camera=camera, start=start)
+
+
+def _planner(node: _Node | None) -> PlannerSettings:
+    if node is None:
+        return PlannerSettings()
+    node.check(_PLANNER_KEYS)
+    d = PlannerSettings()
+    p = PlannerSettings(
+        stationary_reward=node.number("stationary_reward", default=d.stationary_reward, minimum=0),
+        inter_robot_constraints=node.boolean("inter_robot_constraints", default=d.inter_robot_constraints),
+        round_robin_iterations=node.number("round_robin_iterations", default=d.round_robin_iterations,
+                                           minimum=1, integer=True),
+    )
+    return p
+
+
+def _formation(node: _Node | None) -> FormationSettings | None:
+    if node is None:
+        return None
+    node.check(_FORMATION_KEYS)
+    f = FormationSettings(
+        robots_per_actor=node.number("robots_per_actor", minimum=1, integer=True),
+        radius=node.number("radius", positive=True),
+        height=node.number("height", positive=True),
+        orientations=node.number("orientations", default=8, minimum=1, integer=True),
+        camera=_camera(node.section("camera")),
+    )
+    return f
+
+
+def _starts(top: _Node, robots: tuple[Robot, ...], world: World, base: Path) -> tuple[list[np.ndarray], str]:
+    """The start configurations, from the ``starts`` CSV or the robots' own ``start`` poses (one of
+    the two, never both), checked; and the CSV's name as written (``""`` without one)."""
+    file = top.file
+    starts_rel = top.raw("starts", None)
+    has_own = [r.start is not None for r in robots]
+    if starts_rel is not None:
+        if not isinstance(starts_rel, str):
+            raise top.error("starts", f"expected the name of a CSV file, got {_show(starts_rel)}")
+        if any(has_own):
+            i = has_own.index(True)
+            raise ScenarioError(file, f"robots[{i}].start", "give start poses either per robot or in the "
+                                                            "starts CSV, not both")
+        csv_path = base / starts_rel
+        configs = read_starts_csv(csv_path, len(robots))
+        _check_starts(configs, world, str(csv_path),
+                      lambda k, r: f"configuration {k}, robot {r} (line {_csv_line(csv_path, k * len(robots) + r)})")
+        return configs, starts_rel
+    if not all(has_own):
+        i = has_own.index(False)
+        raise ScenarioError(file, f"robots[{i}].start", "missing (give every robot a start pose, or a "
+                                                        "'starts' CSV file at the top level)")
+    configs = [np.array([r.start for r in robots], dtype=np.float64)]
+    _check_starts(configs, world, file, lambda k, r: f"robots[{r}].start")
+    return configs, ""
+
+
+# ----------------------------------------------------------------------------------------------
+# Loading
+# ----------------------------------------------------------------------------------------------
+
+
+def load(spec: str | os.PathLike) -> Scenario:
+    """Load and validate a scenario (a path or a shipped name); raises :class:`ScenarioError`."""
+    path = resolve(spec)
+    file = str(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(file, "", f"cannot read file ({exc.strerror})") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc)
+        raise ScenarioError(file, where, f"invalid YAML: {problem}") from None
+    if data is None:
+        raise ScenarioError(file, "", "the file is empty")
+    return from_dict(data, path)
+
+
+def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
+    """Validate an already-parsed scenario mapping; relative files resolve against ``path``'s folder."""
+    path = Path(path)
+    file = str(path)
+    base = path.parent
+    top = _Node(data, "", file)
+    top.check(_TOP_KEYS)
+    name = top.string("name", default=base.name or path.stem)
+    description = top.string("description", default="")
+    world = _world(top.section("world"), base)
+    motion = _motion(top.section("motion"), world.time_step)
+
+    actors_raw = top.items("actors", "a list of actors")
+    if not actors_raw:
+        raise top.error("actors", "at least one actor is needed")
+    actors = tuple(_actor(_Node(a, f"actors[{i}]", file), i, world.horizon) for i, a in enumerate(actors_raw))
+
+    robots_raw = top.items("robots", "a list of robots")
+    if not robots_raw:
+        raise top.error("robots", "at least one robot is needed")
+    robots = tuple(_robot(_Node(r, f"robots[{i}]", file), i) for i, r in enumerate(robots_raw))
+
+    planner = _planner(top.child("planner", None))
+    formation = _formation(top.child("formation", None))
+    configs, starts_file = _starts(top, robots, world, base)
+    return Scenario(name=name, description=description, world=world, motion=motion, actors=actors,
+                    robots=robots, planner=planner, formation=formation,
+                    starts=tuple(_readonly(c) for c in configs), path=file, starts_file=starts_file)

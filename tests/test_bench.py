@@ -1,0 +1,82 @@
+"""The benchmarks (greedy_perspectives/bench/) on tiny settings: their JSON records keep the keys
+``bench.json`` has always had, and their exactness flags hold. No timing is asserted: performance
+figures come from ``make bench``, never from a unit test."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from greedy_perspectives import __version__, bench
+
+RENDER_KEYS = {"naive_states_per_s", "states_per_s", "ratio", "ratio_per_round", "compute_reduction_states_per_s",
+               "readback_vs_compute", "sweep_states_per_s", "sweep_compute_states_per_s", "sweep_states",
+               "sample_states", "rounds", "counts_equal_reference", "backend", "renderer"}
+PLAN_KEYS = {"scenario", "planner", "start", "robots", "cold_seconds", "warm_disk_seconds", "warm_memory_seconds",
+             "states_explored", "authors_cpp_seconds", "speedup_vs_authors_cold", "same_plan_from_disk_cache",
+             "warm_disk_misses", "rounds"}
+SERVICE_KIND_KEYS = {"inprocess_views_per_s", "http_views_per_s", "http_base64_views_per_s", "http_json_views_per_s",
+                     "http_clients_views_per_s", "ratio", "ratio_base64", "ratio_json", "ratio_per_round",
+                     "cold_inprocess_views_per_s", "cold_http_views_per_s", "cold_ratio", "bit_equal"}
+SERVICE_SIZE_KEYS = {"scenario", "robot", "batch", "batches", "rounds", "clients", "url_host", "states", "poses"}
+SELF_TEST_KEYS = {"backend", "renderer", "version", "states", "seconds", "states_per_s", "matches_reference",
+                  "checked_views"}
+
+
+def _positive(*values: float) -> bool:
+    return all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in values)
+
+
+def test_machine_info_names_python_cpus_and_version():
+    info = bench.machine_info()
+    assert set(info) == {"python", "machine", "cpus", "greedy_perspectives"}
+    assert info["greedy_perspectives"] == __version__ and info["cpus"] >= 1
+
+
+@pytest.mark.gl
+def test_render_record_keys_and_exactness(split):
+    res = bench.bench_render(("split",), sample=20, rounds=1)
+    assert list(res) == ["split"]
+    r = res["split"]
+    assert set(r) == RENDER_KEYS
+    assert r["counts_equal_reference"] is True
+    nx, ny = split.world.shape
+    assert r["sweep_states"] == nx * ny * split.motion.headings and r["sample_states"] == 20 and r["rounds"] == 1
+    assert len(r["ratio_per_round"]) == 1 and r["backend"] == "egl" and "llvmpipe" in r["renderer"]
+    assert _positive(r["naive_states_per_s"], r["states_per_s"], r["sweep_states_per_s"], r["ratio"])
+
+
+@pytest.mark.gl
+def test_self_test_matches_the_reference():
+    r = bench.self_test(0.1)
+    assert set(r) == SELF_TEST_KEYS
+    assert r["matches_reference"] is True and r["checked_views"] == 40 and r["states"] % 200 == 0
+    assert "llvmpipe" in r["renderer"] and "Mesa" in r["version"]
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_plan_record_keys_and_the_warm_disk_cache_replays_the_plan():
+    r = bench.bench_plan("split", rounds=1)
+    assert set(r) == PLAN_KEYS
+    assert r["same_plan_from_disk_cache"] is True and r["warm_disk_misses"] == 0
+    assert (r["scenario"], r["planner"], r["start"], r["robots"]) == ("split", "sequential", 0, 4)
+    assert r["authors_cpp_seconds"] == bench.AUTHORS_SPLIT_SECONDS and r["states_explored"] > 0
+    assert _positive(r["cold_seconds"], r["warm_disk_seconds"], r["warm_memory_seconds"])
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_service_record_keys_bit_equal_answers_and_a_clean_server_exit():
+    r = bench.bench_service("split", batch=(8, 16), batches=2, rounds=1, clients=2)
+    assert set(r) == SERVICE_SIZE_KEYS | {"by_batch", "server_exit_code"}
+    assert r["server_exit_code"] == 0
+    assert list(r["by_batch"]) == ["8", "16"]
+    assert r["by_batch"]["16"]["batches"] == 4  # a later size: at least 4 requests per pass
+    for size in r["by_batch"].values():
+        assert set(size) == SERVICE_SIZE_KEYS
+        for kind in ("states", "poses"):
+            assert set(size[kind]) == SERVICE_KIND_KEYS
+            assert size[kind]["bit_equal"] is True
+    assert {k: r[k] for k in SERVICE_SIZE_KEYS} == r["by_batch"]["8"]  # the first size at the top level

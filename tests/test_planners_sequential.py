@@ -1,0 +1,139 @@
+"""Sequential greedy planning and round robin: each robot optimal given the robots before it,
+collision freedom, the 1/2 bound of the unconstrained planner, the stationary rule and the
+authors' state-keyed cache. Tiny real scenarios (tests/planning_world.py) make brute force possible.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from greedy_perspectives.metrics import collisions
+from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.planners import plan
+from greedy_perspectives.planners.sequential import stationary_flags
+from greedy_perspectives.rewards import marginal_gain, view_reward
+
+from .planning_world import (
+    enumerate_trajectories,
+    stationary_value,
+    tiny,
+    tiny_oracle,
+    tiny_scenario,
+    trajectory_densities,
+)
+
+__all__ = ["tiny"]  # the fixture, imported for pytest
+
+
+@pytest.mark.parametrize("constraints", [True, False])
+def test_each_sequential_robot_is_optimal_given_the_robots_before_it(tiny, constraints):
+    sc, oracle = tiny
+    res = plan("sequential" if constraints else "nocol", sc, oracle, 0)
+    starts = sc.start_states(0)
+    T = sc.horizon
+    coverage = np.zeros((T, oracle.n_faces))
+    for i, rp in enumerate(res.robots):
+        reserved = None
+        if constraints:
+            reserved = np.zeros((T,) + sc.world.shape, dtype=bool)
+            for j, (x, y, _) in enumerate(starts):
+                if j != i:
+                    reserved[:, x, y] = True
+            for prev in res.robots[:i]:
+                reserved[np.arange(T), prev.states[:, 0], prev.states[:, 1]] = True
+        trajs = enumerate_trajectories(sc, starts[i], reserved)
+        dens = trajectory_densities(oracle, i, trajs)
+        values = (np.array([marginal_gain(d, coverage).sum() for d in dens])
+                  + stationary_value(trajs, sc.planner.stationary_reward))
+        chosen = marginal_gain(rp.densities, coverage).sum() + sc.planner.stationary_reward * rp.stationary.sum()
+        assert chosen == pytest.approx(values.max(), rel=1e-9, abs=1e-6)
+        assert any(np.array_equal(tr, rp.states) for tr in trajs)  # feasible
+        coverage += rp.densities
+
+
+def test_sequential_objective_is_the_sum_of_robot_values(tiny):
+    sc, oracle = tiny
+    res = plan("sequential", sc, oracle, 0)
+    assert sum(res.info["robot_values"]) == pytest.approx(res.objective, rel=1e-9)
+    dens = np.stack([r.densities for r in res.robots], axis=1)
+    assert np.allclose(res.view_reward, view_reward(dens))
+
+
+def test_nocol_objective_is_within_half_of_the_brute_force_joint_optimum(tiny):
+    sc, oracle = tiny
+    starts = sc.start_states(0)
+    eps = sc.planner.stationary_reward
+    trajs = [enumerate_trajectories(sc, s) for s in starts]
+    dens = [trajectory_densities(oracle, i, tr) for i, tr in enumerate(trajs)]
+    stat = [stationary_value(tr, eps) for tr in trajs]
+    # joint objective of every pair: sum_t sum_f sqrt(d0 + d1) + stationary rewards
+    joint = (np.sqrt(dens[0][:, None] + dens[1][None, :]).sum(axis=(2, 3)) + stat[0][:, None] + stat[1][None, :])
+    optimum = joint.max()
+    res = plan("nocol", sc, oracle, 0)
+    assert res.objective >= 0.5 * optimum
+    assert res.objective <= optimum + 1e-6
+    # the greedy pair is one of the enumerated pairs with that objective
+    i0 = next(k for k, tr in enumerate(trajs[0]) if np.array_equal(tr, res.robots[0].states))
+    i1 = next(k for k, tr in enumerate(trajs[1]) if np.array_equal(tr, res.robots[1].states))
+    assert joint[i0, i1] == pytest.approx(res.objective, rel=1e-9)
+
+
+@pytest.mark.slow
+def test_constrained_plans_never_collide_on_the_paper_scenarios(scenarios, renderers):
+    for name in ("corridor", "merge"):
+        sc = scenarios(name)
+        with RewardOracle(sc, cache_dir=False, renderer=renderers(name)) as oracle:
+            for k in (0, 1):
+                res = plan("sequential", sc, oracle, k)
+                env, pairs, rate = collisions(res, sc)
+                assert (env, pairs, rate) == (0, 0, 0)
+                for r in res.robots:  # steps of the motion model only
+                    d = np.abs(np.diff(r.states[:, :2], axis=0))
+                    assert d.max() <= 1
+
+
+def test_round_robin_never_lowers_the_objective_and_stays_collision_free(tiny):
+    sc, oracle = tiny
+    seq = plan("sequential", sc, oracle, 0)
+    rr = plan("round-robin", sc, oracle, 0)
+    assert rr.objective >= seq.objective - 1e-9
+    assert collisions(rr, sc) == (0, 0, 0)
+    assert 1 <= rr.info["rounds"] <= 3
+    sums = rr.info["view_reward_sum_per_round"]
+    assert len(sums) == rr.info["rounds"]
+
+
+def test_stationary_rule_paper_versus_authors():
+    a = np.array([[0, 0, 1], [1, -1, 0], [-1, 1, 0], [1, 1, 0], [0, 1, 0]])
+    assert stationary_flags(a).tolist() == [True, False, False, False, False]
+    assert stationary_flags(a, authors=True).tolist() == [True, True, True, False, False]
+
+
+def test_authors_code_cache_shares_the_first_robots_camera(tmp_path, make_renderer):
+    sc = tiny_scenario(tmp_path, starts=((2, 0, 0), (3, 0, 0)))
+    with tiny_oracle(sc, make_renderer) as oracle:
+        res = plan("nocol", sc, oracle, 0, compat="authors-code")
+        r1 = res.robots[1]
+        states = np.concatenate([r1.states, np.arange(sc.horizon)[:, None]], axis=1)
+        own = oracle.densities(1, states)
+        first = oracle.densities(0, states)
+        # robot 0 (planned first) explored every later state within reach of both starts, so robot 1
+        # saw those with camera 0; its own start at t = 0 robot 0 never explored
+        reach0 = {tuple(s) for s in plan_space_states(sc, 0)}
+        for t in range(sc.horizon):
+            expect = first[t] if tuple(states[t]) in reach0 else own[t]
+            assert np.array_equal(r1.densities[t], expect)
+        assert tuple(states[0]) not in reach0 and tuple(states[1]) in reach0
+        assert not np.array_equal(own[1:], first[1:])
+        # in paper mode every robot uses its own camera
+        paper = plan("nocol", sc, oracle, 0)
+        st = np.concatenate([paper.robots[1].states, np.arange(sc.horizon)[:, None]], axis=1)
+        assert np.array_equal(paper.robots[1].densities, oracle.densities(1, st))
+
+
+def plan_space_states(sc, robot):
+    from greedy_perspectives import mdp
+
+    space = mdp.build(sc.world, sc.motion, tuple(int(v) for v in sc.start_states(0)[robot]))
+    return space.all_states()

@@ -1,0 +1,735 @@
+"""The headless renderer (greedy_perspectives/render/renderer.py): exact agreement of the planning
+path with the full-frame reference on the paper scenarios, geometric truths on small synthetic
+scenes, memory, and lifetime.
+
+Issue "Headless renderer and cached reward oracle". Everything here renders for real (EGL, Mesa
+llvmpipe). The paper scenarios' renderers are the session's (``renderers``, ``paper_renderer``,
+``split_renderer`` of conftest.py, GL-checked after each test); synthetic scenes get their own
+(``make_renderer``, closed with ``with``: one context is cheap, about 15 ms). Several live
+renderers in one thread must not disturb each other (``test_two_live_renderers_do_not_disturb_each_other``).
+Mesh construction and face areas are in test_geometry.py, the culling maths in test_culling.py.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+
+import numpy as np
+import pytest
+
+from greedy_perspectives.camera import mvp_matrices, state_poses
+from greedy_perspectives.geometry import SceneGeometry
+from greedy_perspectives.render import Renderer
+from greedy_perspectives.scenario import Actor, Box, Camera, Cylinder, World
+
+pytestmark = pytest.mark.gl
+
+#: Seed offsets of the paper scenarios' random views (the order these tests were written in).
+SEED_INDEX = {"split": 0, "merge": 1, "corridor": 2, "forest": 3, "large": 4}
+
+#: The paper scenarios for the ``paper_scenario`` fixture: the exactness checks on scenarios
+#: other than Split take 4 to 9 s each (the full-frame reference path), so they are ``slow``
+#: and the quick loop checks Split only.
+PAPER = [name if name == "split" else pytest.param(name, marks=pytest.mark.slow) for name in SEED_INDEX]
+on_paper_scenarios = pytest.mark.parametrize("paper_scenario", PAPER, indirect=True)
+
+#: A full-resolution camera with the paper camera's focal-to-size ratio (2500 / 4000 = 500 / 800).
+SMALL = Camera(focal=500.0, width=800, height=600, tilt=math.pi / 2, render_scale=1.0)
+
+# ------------------------------------------------------------------------------------------------
+# helpers
+# ------------------------------------------------------------------------------------------------
+
+
+def make_world(height_map, horizon: int = 1, flight_altitude: float = 5.0) -> World:
+    return World(height_map=np.asarray(height_map, dtype=np.float64), grid_size=1.0,
+                 flight_altitude=flight_altitude, time_step=0.3, horizon=horizon)
+
+
+def box_actor(name: str, poses, width=1.0, length=1.0, height=2.5) -> Actor:
+    return Actor(name=name, shape=Box(width, length, height),
+                 trajectory=np.asarray(poses, dtype=np.float64).reshape(-1, 3))
+
+
+def geometry(height_map, actors, horizon: int = 1) -> SceneGeometry:
+    return SceneGeometry.build(make_world(height_map, horizon), actors)
+
+
+def cameras_of(sc) -> list[Camera]:
+    """The distinct cameras of a scenario's robots, in robot order."""
+    return list(dict.fromkeys(r.camera for r in sc.robots))
+
+
+def sample_states(sc, t: int, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` states (x, y, heading): half uniform over the map, half within 6 cells of an actor at
+    step ``t`` (uniform states see an actor only about 10 % of the time)."""
+    nx, ny = sc.world.shape
+    k = sc.motion.headings
+    half = n // 2
+    uniform = np.stack([rng.integers(0, nx, half), rng.integers(0, ny, half), rng.integers(0, k, half)], axis=1)
+    centres = np.array([a.trajectory[t, :2] for a in sc.actors])
+    c = centres[rng.integers(0, len(centres), n - half)]
+    xy = np.floor(c + rng.uniform(-6, 6, (n - half, 2))).astype(np.int64)
+    xy[:, 0] = np.clip(xy[:, 0], 0, nx - 1)
+    xy[:, 1] = np.clip(xy[:, 1], 0, ny - 1)
+    near = np.concatenate([xy, rng.integers(0, k, (n - half, 1))], axis=1)
+    return np.concatenate([uniform, near])
+
+
+STATES_PER_STEP = 80  # x 3 time steps (first, middle, last) = 240 states per camera
+
+
+_STATE_CASES: dict[str, list] = {}
+
+
+def paper_cases(sc, renderer: Renderer) -> list:
+    """``[(camera, t, poses, reference counts)]`` for paper scenario ``sc``, computed once per
+    session with ``renderer`` (the reference path does not depend on its reduction or occlusion test)."""
+    name = sc.name
+    if name not in _STATE_CASES:
+        rng = np.random.default_rng(20240 + SEED_INDEX[name])
+        cases = []
+        for cam in cameras_of(sc):
+            for t in sorted({0, sc.horizon // 2, sc.horizon - 1}):
+                poses = state_poses(sc.world, sc.motion.headings, sample_states(sc, t, STATES_PER_STEP, rng))
+                cases.append((cam, t, poses, renderer.counts(cam, poses, t, reference=True)))
+        _STATE_CASES[name] = cases
+    return _STATE_CASES[name]
+
+
+def assert_cases_equal(renderer: Renderer, cases) -> None:
+    for cam, t, poses, ref in cases:
+        got = renderer.counts(cam, poses, t)
+        bad = np.flatnonzero((got != ref).any(axis=1))
+        assert not len(bad), (f"tilt {cam.tilt}, t {t}: {len(bad)} of {len(poses)} views differ, first pose "
+                              f"{poses[bad[0]]}: {got[bad[0]]} vs reference {ref[bad[0]]}")
+
+
+def rss_mb() -> float:
+    with open("/proc/self/status") as fh:
+        for line in fh:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    raise AssertionError("no VmRSS in /proc/self/status")
+
+
+# ------------------------------------------------------------------------------------------------
+# the planning path equals the full-frame reference, exactly, on the paper scenarios
+# ------------------------------------------------------------------------------------------------
+
+
+@on_paper_scenarios
+def test_planning_path_counts_equal_reference_on_random_states_of_paper_scenario(paper_scenario, paper_renderer):
+    sc, r = paper_scenario, paper_renderer
+    assert sorted({c.tilt for c in cameras_of(sc)}) == [1.2, 1.4]  # both shipped tilts are exercised
+    cases = paper_cases(sc, r)
+    per_camera: dict[Camera, int] = {}
+    for cam, _t, poses, _ref in cases:
+        per_camera[cam] = per_camera.get(cam, 0) + len(poses)
+    assert len(per_camera) == 2 and min(per_camera.values()) >= 200
+    # the comparison is not vacuous: many views see actor pixels
+    seeing = sum(int((ref.sum(axis=1) > 0).sum()) for *_, ref in cases)
+    assert seeing >= 60, f"only {seeing} views see an actor"
+    assert_cases_equal(r, cases)
+
+
+@on_paper_scenarios
+def test_counts_without_occlusion_pretest_equal_reference(paper_scenario, renderers):
+    r = renderers(paper_scenario.name, occlusion_test=False)
+    assert_cases_equal(r, paper_cases(paper_scenario, r))
+
+
+@pytest.mark.parametrize("name", ["split", pytest.param("forest", marks=pytest.mark.slow)])
+def test_compute_shader_reduction_counts_equal_reference(name, scenarios, renderers):
+    r = renderers(name, reduction="compute")
+    assert_cases_equal(r, paper_cases(scenarios(name), r))
+
+
+def continuous_poses(sc, t: int, rng: np.random.Generator) -> np.ndarray:
+    """Random poses (x, y in the map, z in [3, 8] m, any yaw), poses within 0.5 m of the map edge
+    (inside and just outside), and poses well inside tall map cells."""
+    nx, ny = sc.world.shape
+    g = sc.world.grid_size
+    n_free, n_edge = 60, 24
+    free = np.stack([rng.uniform(0, nx * g, n_free), rng.uniform(0, ny * g, n_free),
+                     rng.uniform(3, 8, n_free), rng.uniform(0, 2 * math.pi, n_free)], axis=1)
+    edge = np.stack([rng.uniform(0, nx * g, n_edge), rng.uniform(0, ny * g, n_edge),
+                     rng.uniform(3, 8, n_edge), rng.uniform(0, 2 * math.pi, n_edge)], axis=1)
+    side = rng.integers(0, 4, n_edge)
+    off = rng.uniform(-0.5, 0.5, n_edge)
+    edge[side == 0, 0] = off[side == 0]
+    edge[side == 1, 0] = nx * g + off[side == 1]
+    edge[side == 2, 1] = off[side == 2]
+    edge[side == 3, 1] = ny * g + off[side == 3]
+    # inside obstacles: cells at least 3.5 m tall that no actor footprint touches, the eye at least
+    # NEAR_ZONE from every face of its cell
+    hm = sc.world.height_map
+    corners = SceneGeometry.from_scenario(sc).actor_corners[t]  # (A, 8, 3)
+    lo, hi = corners[..., :2].min(axis=1) - 0.5, corners[..., :2].max(axis=1) + 0.5
+    cand = []
+    for i, j in zip(*np.nonzero(hm >= 3.5)):
+        touches = ((lo[:, 0] < (i + 1) * g) & (hi[:, 0] > i * g) & (lo[:, 1] < (j + 1) * g) & (hi[:, 1] > j * g)).any()
+        if not touches:
+            cand.append((i, j))
+    cand = np.array(cand)
+    pick = cand[rng.integers(0, len(cand), 24)]
+    tops = hm[pick[:, 0], pick[:, 1]]
+    inside = np.stack([(pick[:, 0] + rng.uniform(0.2, 0.8, len(pick))) * g,
+                       (pick[:, 1] + rng.uniform(0.2, 0.8, len(pick))) * g,
+                       rng.uniform(3.0, np.minimum(8.0, tops - 0.2)),
+                       rng.uniform(0, 2 * math.pi, len(pick))], axis=1)
+    return np.concatenate([free, edge, inside])
+
+
+#: The near plane (0.1 m) clips surfaces closer than its corners, 0.1 sqrt(1 + 0.8^2 + 0.6^2) =
+#: 0.141 m from the eye for the paper's camera: eyes closer than this to a map face are tested on
+#: their own (``test_*_near_plane*`` below); the random-pose comparison keeps 0.2 m away.
+NEAR_ZONE = 0.2
+
+
+def map_surface_distance(world: World, eyes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(distance to the nearest map-box surface, inside some map box)`` of each eye ``(n, 3)``."""
+    g = world.grid_size
+    i, j = np.nonzero(world.height_map > 0)
+    lo = np.stack([i * g, j * g, np.zeros(len(i))], axis=1)
+    hi = np.stack([(i + 1) * g, (j + 1) * g, world.height_map[i, j]], axis=1)
+    e = eyes[:, None, :]
+    outside = np.linalg.norm(np.maximum(np.maximum(lo - e, e - hi), 0.0), axis=-1)  # (n, C)
+    inner = np.minimum(e - lo, hi - e).min(axis=-1)  # > 0 only inside
+    inside = inner > 0
+    dist = np.where(inside, inner, outside)
+    return dist.min(axis=1), inside.any(axis=1)
+
+
+@on_paper_scenarios
+def test_continuous_poses_match_reference_and_camera_inside_obstacle_sees_nothing(paper_scenario, paper_renderer):
+    sc, r = paper_scenario, paper_renderer
+    rng = np.random.default_rng(777 + SEED_INDEX[sc.name])
+    seeing = compared = n_inside = 0
+    for cam in cameras_of(sc):
+        for t in (0, sc.horizon - 1):
+            poses = continuous_poses(sc, t, rng)
+            dist, inside = map_surface_distance(sc.world, poses[:, :3])
+            poses = poses[dist >= NEAR_ZONE]
+            inside = inside[dist >= NEAR_ZONE]
+            ref = r.counts(cam, poses, t, reference=True)
+            got = r.counts(cam, poses, t)
+            bad = np.flatnonzero((got != ref).any(axis=1))
+            assert not len(bad), f"tilt {cam.tilt}, t {t}: pose {poses[bad[0]]}: {got[bad[0]]} vs {ref[bad[0]]}"
+            assert not ref[inside].any(), f"a camera inside an obstacle saw {ref[inside].sum()} px"
+            seeing += int((ref[~inside].sum(axis=1) > 0).sum())
+            compared += len(poses)
+            n_inside += int(inside.sum())
+    assert compared >= 250 and n_inside >= 40
+    assert seeing >= 10  # the outside poses are not all blind
+
+
+# Eyes closer to a map face than the near plane. A wall of cells x in [8, 11), y in [7, 8), 6 m tall.
+NEAR_WALL = np.zeros((20, 20))
+NEAR_WALL[8:11, 7] = 6.0
+PAPER_CAMERA_H = Camera(2500.0, 4000, 3000, math.pi / 2)  # looking along +y at yaw 0
+
+
+def _near_wall_counts(make_renderer, actor: Actor, pose) -> dict[str, int]:
+    geo = geometry(NEAR_WALL, [actor])
+    p = np.array([pose], dtype=np.float64)
+    with make_renderer(geo) as r:
+        out = {"reference": int(r.counts(PAPER_CAMERA_H, p, 0, reference=True).sum()),
+               "planning": int(r.counts(PAPER_CAMERA_H, p, 0).sum())}
+    with make_renderer(geo, occlusion_test=False) as r:
+        out["planning without pre-test"] = int(r.counts(PAPER_CAMERA_H, p, 0).sum())
+    return out
+
+
+def test_planning_path_does_not_see_through_a_wall_closer_than_the_near_plane(make_renderer):
+    # The eye is 5 cm in front of the wall's -y face, looking at it; a 12 m long actor (x in
+    # [11.5, 12.5], y in [2, 14]) stands beside and behind the wall. The parts of it inside the
+    # field of view (offset / depth <= 0.8: y > 9.4) lie behind the 1 m thick wall: the segment
+    # from the eye enters it at y = 7 with x < 9.6 and leaves it at y = 8 with x < 10.8, inside
+    # x in [8, 11). The full-frame reference sees nothing (the wall's far face, 1.05 m away, hides
+    # it); the planning path must agree, with or without the occlusion pre-test. (Part of the
+    # actor is behind the eye, so the pre-test cannot prove it hidden and the view is drawn.)
+    long_actor = Actor("a", Box(1.0, 12.0, 2.5), np.array([[12.0, 8.0, 0.0]]))
+    got = _near_wall_counts(make_renderer, long_actor, [9.5, 6.95, 2.0, 0.0])
+    assert got == {"reference": 0, "planning": 0, "planning without pre-test": 0}, got
+    # 0.3 m from the wall (beyond the near plane's reach) all three already agree
+    far = _near_wall_counts(make_renderer, long_actor, [9.5, 6.7, 2.0, 0.0])
+    assert far == {"reference": 0, "planning": 0, "planning without pre-test": 0}, far
+
+
+def test_camera_inside_an_obstacle_closer_to_its_face_than_the_near_plane_sees_nothing(make_renderer):
+    # The eye is inside the wall, 3 cm from its +y face, looking through it at an actor at (9.5, 12).
+    actor = box_actor("a", [9.5, 12.0, 0.0])
+    got = _near_wall_counts(make_renderer, actor, [9.5, 7.97, 2.0, 0.0])
+    assert got == {"reference": 0, "planning": 0, "planning without pre-test": 0}, got
+    # the control: from just outside that face the actor is seen by every path alike
+    seen = _near_wall_counts(make_renderer, actor, [9.5, 8.3, 2.0, 0.0])
+    assert seen["reference"] > 0 and len(set(seen.values())) == 1, seen
+
+
+# ------------------------------------------------------------------------------------------------
+# geometric truths on synthetic scenes
+# ------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("d", [2.5, 5.0, 10.0])
+def test_face_seen_head_on_from_distance_d_has_density_f_over_d_squared(d, make_renderer):
+    # A 1 x 1 x 2.5 box at (10, 10); the camera looks horizontally along +y (yaw 0, tilt pi/2)
+    # from (10, 9.5 - d, 1.25): the optical axis hits the centre of the side-y face (1 m x 2.5 m).
+    # Its image is (f/d) px per metre: at d = 2.5 it is 200 x 500 px, inside the 800 x 600 image.
+    geo = geometry(np.zeros((20, 20)), [box_actor("a", [10.0, 10.0, 0.0])])
+    pose = np.array([[10.0, 9.5 - d, 1.25, 0.0]])
+    with make_renderer(geo) as r:
+        counts = r.counts(SMALL, pose, 0)[0]
+        assert np.array_equal(counts, r.counts(SMALL, pose, 0, reference=True)[0])
+    names = geo.face_names
+    front = [i for i, n in enumerate(names) if n.startswith("a/side-y.")]
+    density = counts * SMALL.count_scale / geo.face_areas
+    expected = (SMALL.focal / d) ** 2
+    w_px, h_px = SMALL.focal / d, 2.5 * SMALL.focal / d
+    # The face's edges project onto pixel boundaries (the principal point is at the image centre),
+    # so the face covers w x h pixel centres up to rounding: allow one pixel row or column along
+    # each edge, 2 (w + h) px of w h.
+    face = counts[front].sum() / (w_px * h_px)
+    assert abs(face - 1.0) <= 2 * (w_px + h_px) / (w_px * h_px), face
+    # Each triangle additionally has the diagonal (about sqrt(w^2 + h^2) px long) as an edge whose
+    # pixels go to one triangle or the other.
+    tri_tol = (w_px + h_px + math.hypot(w_px, h_px)) / (w_px * h_px / 2)
+    for i in front:
+        assert abs(density[i] / expected - 1.0) <= tri_tol, (names[i], density[i], expected)
+    # the side faces are edge-on, the top is above the eye: none of them gets a pixel (the bottom
+    # face is checked in test_back_facing_bottom_face_gets_no_pixels_on_a_silhouette_edge)
+    edge_on = [i for i, n in enumerate(names) if n.startswith(("a/side+x", "a/side-x", "a/top"))]
+    assert not counts[edge_on].any(), {names[i]: int(counts[i]) for i in edge_on if counts[i]}
+
+
+def test_back_facing_bottom_face_gets_no_pixels_on_a_silhouette_edge(make_renderer):
+    # As above at d = 10: the front face's bottom edge (z = 0, 1.25 m below the eye) projects to
+    # 1.25 / 10 * 500 = 62.5 px below the centre, i.e. exactly through the centres of pixel row
+    # 237 (bottom-up). The bottom face (z = 0, seen from above: its back) projects onto the rows
+    # just above that edge, behind the front face, and touches it only along that edge. Physically
+    # every pixel there belongs to the front face; the bottom face must get none, whichever
+    # triangle the rasteriser's tie rules give the edge row to.
+    geo = geometry(np.zeros((20, 20)), [box_actor("a", [10.0, 10.0, 0.0])])
+    pose = np.array([[10.0, 9.5 - 10.0, 1.25, 0.0]])
+    bottom = [i for i, n in enumerate(geo.face_names) if n.startswith("a/bottom")]
+    with make_renderer(geo) as r:
+        fast = r.counts(SMALL, pose, 0)[0]
+        ref = r.counts(SMALL, pose, 0, reference=True)[0]
+    assert fast.sum() > 0
+    assert not fast[bottom].any() and not ref[bottom].any(), (fast[bottom], ref[bottom])
+
+
+def test_density_follows_the_inverse_square_law_at_the_paper_render_scale(make_renderer):
+    # the same inverse-square law with the paper's camera at render scale 0.1 (counts x 100)
+    sc_cam = Camera(focal=2500.0, width=4000, height=3000, tilt=math.pi / 2, render_scale=0.1)
+    assert sc_cam.count_scale == 100.0
+    geo = geometry(np.zeros((30, 30)), [box_actor("a", [15.0, 20.0, 0.0])])
+    poses = np.array([[15.0, 19.5 - 8.0, 1.25, 0.0], [15.0, 19.5 - 16.0, 1.25, 0.0]])
+    with make_renderer(geo) as r:
+        counts = r.counts(sc_cam, poses, 0)
+    front = [i for i, n in enumerate(geo.face_names) if n.startswith("a/side-y.")]
+    dens = counts[:, front].sum(axis=1) * sc_cam.count_scale / geo.face_areas[front].sum()
+    # at 400 x 300 px the face is 31 x 78 px (d = 8) and 16 x 39 px (d = 16): allow 2 (w + h) / (w h)
+    assert abs(dens[0] / (2500 / 8) ** 2 - 1) <= 2 * (31 + 78) / (31 * 78)
+    assert abs(dens[1] / (2500 / 16) ** 2 - 1) <= 2 * (16 + 39) / (16 * 39)
+
+
+@pytest.mark.slow
+def test_wall_of_map_cells_between_camera_and_actor_hides_every_face(make_renderer):
+    # A wall 6 m tall along y in [7, 8), x in [3, 17); the actor stands at (10, 12). From any eye
+    # with x in [4, 16], y < 7 and z < 6, the segment to any actor point (y >= 11.5, z <= 2.5,
+    # x in [9.3, 10.7]) crosses the slab y in [7, 8) below z = 6 and inside x in [3, 17).
+    hm = np.zeros((20, 20))
+    hm[3:17, 7] = 6.0
+    actor = box_actor("a", [10.0, 12.0, 0.3])
+    rng = np.random.default_rng(5)
+    n = 150
+    poses = np.stack([rng.uniform(4, 16, n), rng.uniform(0.5, 6.5, n), rng.uniform(0.3, 5.9, n),
+                      rng.uniform(-0.6, 0.6, n)], axis=1)  # facing roughly +y
+    cams = [Camera(2500.0, 4000, 3000, tilt) for tilt in (1.4, math.pi / 2, 1.2)]
+    with make_renderer(geometry(hm, [actor])) as r:
+        for cam in cams:
+            assert not r.counts(cam, poses, 0).any()
+            assert not r.counts(cam, poses, 0, reference=True).any()
+    with make_renderer(geometry(np.zeros((20, 20)), [actor])) as r:  # the control: no wall
+        seen = sum(int((r.counts(cam, poses, 0).sum(axis=1) > 0).sum()) for cam in cams)
+    assert seen >= 50
+
+
+def test_actor_hidden_behind_another_actor_gets_zero_and_front_actor_is_seen(make_renderer):
+    # Front actor at (10, 6), back actor at (10, 10), both 1 x 1 x 2.5. Eyes with |x - 10| <= 0.3,
+    # z in [0.3, 2.3], y in [1, 4]: every segment to a back-actor point enters the front box
+    # through its side-y face, at least 0.15 m inside its outline (several pixels).
+    front = box_actor("front", [10.0, 6.0, 0.0])
+    back = box_actor("back", [10.0, 10.0, 0.0])
+    rng = np.random.default_rng(9)
+    n = 120
+    poses = np.stack([rng.uniform(9.7, 10.3, n), rng.uniform(1, 4, n), rng.uniform(0.3, 2.3, n),
+                      rng.uniform(-0.25, 0.25, n)], axis=1)
+    cam = Camera(2500.0, 4000, 3000, math.pi / 2)
+    geo = geometry(np.zeros((20, 20)), [front, back])
+    with make_renderer(geo) as r:
+        fast = r.counts(cam, poses, 0)
+        ref = r.counts(cam, poses, 0, reference=True)
+    assert np.array_equal(fast, ref)
+    back_faces = geo.face_actor == 1
+    assert not fast[:, back_faces].any()
+    assert (fast[:, ~back_faces].sum(axis=1) > 0).all()  # the front actor is seen from every pose
+    with make_renderer(geometry(np.zeros((20, 20)), [back])) as r:  # the control: back actor alone
+        alone = r.counts(cam, poses, 0)
+    assert (alone.sum(axis=1) > 0).all()
+
+
+def test_actor_behind_camera_or_outside_frustum_counts_nothing(make_renderer):
+    geo = geometry(np.zeros((30, 30)), [box_actor("a", [15.0, 15.0, 0.0])])
+    cam = Camera(2500.0, 4000, 3000, math.pi / 2)  # horizontal half field of view atan(0.8) = 38.7 deg
+    poses = np.array([
+        [15.0, 19.0, 1.25, 0.0],  # 4 m past the actor, looking away (+y): behind the camera
+        [15.0, 19.0, 1.25, math.pi],  # same place looking back (-y): sees it (control)
+        [15.0 - 2.0, 15.0 - 8.0, 1.25, 0.0],  # looking +y, actor 14 deg left of the axis: seen (control)
+        [15.0 - 8.0, 15.0 - 2.0, 1.25, 0.0],  # looking +y, actor 76 deg off axis: outside
+        [15.0, 15.0, 8.0, 0.0],  # straight above it, looking at the horizon: outside (below the frustum)
+    ])
+    with make_renderer(geo) as r:
+        for c in (r.counts(cam, poses, 0), r.counts(cam, poses, 0, reference=True)):
+            seen = c.sum(axis=1) > 0
+            assert seen.tolist() == [False, True, True, False, False]
+        assert not r.ids(cam, poses[0], 0).any()
+
+
+def test_random_poses_with_actor_outside_the_frustum_count_nothing(make_renderer):
+    # Classify random poses with the camera model: if every corner of the actor's box lies behind
+    # the near plane or outside one side plane of the frustum, the convex box is outside it.
+    geo = geometry(np.zeros((30, 30)), [box_actor("a", [15.0, 15.0, 0.4])])
+    corners = np.concatenate([geo.actor_corners[0, 0], np.ones((8, 1))], axis=1)  # (8, 4)
+    rng = np.random.default_rng(3)
+    n = 300
+    ang = rng.uniform(0, 2 * math.pi, n)
+    dist = rng.uniform(1.5, 12, n)
+    poses = np.stack([15 + dist * np.cos(ang), 15 + dist * np.sin(ang), rng.uniform(0.2, 9, n),
+                      rng.uniform(0, 2 * math.pi, n)], axis=1)
+    outside_total = seen_total = 0
+    with make_renderer(geo) as r:
+        for tilt in (0.0, 1.2, 1.4, math.pi / 2):
+            cam = Camera(2500.0, 4000, 3000, tilt)
+            clip = np.einsum("nij,kj->nki", mvp_matrices(cam, poses), corners)  # (n, 8, 4)
+            x, y, z, w = np.moveaxis(clip, -1, 0)
+            outside = ((w < cam.near).all(axis=1) | (x > w).all(axis=1) | (x < -w).all(axis=1)
+                       | (y > w).all(axis=1) | (y < -w).all(axis=1))
+            for c in (r.counts(cam, poses, 0), r.counts(cam, poses, 0, reference=True)):
+                assert not c[outside].any()
+            seen_total += int((r.counts(cam, poses, 0).sum(axis=1) > 0).sum())
+            outside_total += int(outside.sum())
+    assert outside_total >= 200 and seen_total >= 100  # both kinds are well represented
+
+
+@pytest.mark.slow
+def test_bottom_face_is_never_seen_from_above_the_ground(make_renderer):
+    hm = np.zeros((30, 30))
+    hm[10:12, 20:23] = 3.0
+    actors = [box_actor("a", [[15.0, 15.0, 0.3], [12.0, 17.0, 1.0]]),
+              Actor("c", Cylinder(0.6, 2.0, 7), np.array([[18.0, 12.0, 0.0], [18.0, 13.0, 0.5]]))]
+    geo = geometry(hm, actors, horizon=2)
+    bottom = np.array([n.endswith(("bottom.0", "bottom.1", "cap.bottom")) for n in geo.face_names])
+    assert bottom.sum() == 3
+    rng = np.random.default_rng(11)
+    n = 400
+    seen = 0
+    with make_renderer(geo) as r:
+        for t in (0, 1):
+            centres = np.array([a.trajectory[t, :2] for a in actors])
+            ang = rng.uniform(0, 2 * math.pi, n)
+            dist = rng.uniform(1.0, 10, n)
+            # low eyes too: the bottom face is nearly edge-on there
+            z = np.concatenate([rng.uniform(0.02, 0.5, n // 2), rng.uniform(0.5, 10, n - n // 2)])
+            c = centres[rng.integers(0, len(centres), n)]
+            poses = np.stack([c[:, 0] + dist * np.cos(ang), c[:, 1] + dist * np.sin(ang), z,
+                              ang + math.pi / 2 + rng.uniform(-0.5, 0.5, n)], axis=1)  # facing that actor
+            # eyes outside every actor (1 m from each centre: both fit in a 0.75 m radius) and
+            # outside the map boxes: from inside a solid one would see its bottom's inside
+            clear = (np.linalg.norm(poses[:, None, :2] - centres[None], axis=-1) > 1.0).all(axis=1)
+            clear &= map_surface_distance(make_world(hm), poses[:, :3])[0] > 0.0
+            poses = poses[clear]
+            assert len(poses) > 300
+            for tilt in (0.3, 1.2, 1.4, math.pi / 2, 2.0):
+                cam = Camera(2500.0, 4000, 3000, tilt)
+                for c in (r.counts(cam, poses, t), r.counts(cam, poses, t, reference=True)):
+                    seen_bottom = {geo.face_names[i]: int(c[:, i].sum()) for i in np.flatnonzero(bottom)}
+                    assert not c[:, bottom].any(), seen_bottom
+                    seen += int((c.sum(axis=1) > 0).sum())
+    assert seen >= 500
+
+
+def _rotate_xy(x, y, k: int, extent: float):
+    """Rotate points by k x 90 deg about the centre of a square map of side ``extent``."""
+    for _ in range(k % 4):
+        x, y = extent - y, x
+    return x, y
+
+
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_rotating_scene_and_camera_about_z_leaves_face_counts_unchanged(k, split, split_renderer, make_renderer):
+    # Split's map and actors, rotated by k x 90 deg about the map centre, with every camera pose
+    # rotated the same way. A 90 deg rotation maps cell (i, j) to (N - 1 - j, i), i.e.
+    # np.rot90(map, 1)[N - 1 - j, i] == map[i, j]; an actor pose (x, y, theta) goes to
+    # (N - y, x, theta + pi/2) and a camera yaw to yaw + pi/2. The image is then mathematically
+    # the same; only float32 rounding of world coordinates (about 1e-4 px at these distances)
+    # differs, so only pixel centres lying (within that rounding) on an edge can change face:
+    # a few pixels per view. Bound: at most 5 px per (view, face) and 0.01 % of all counted pixels
+    # in total (measured here: at most 2 px, about 0.002 %). A wrong axis, sign or transpose in
+    # the map, actor or camera conventions would change whole faces.
+    sc = split
+    hm = sc.world.height_map
+    n = hm.shape[0]
+    assert hm.shape == (n, n)
+    i, j = np.nonzero(hm > 0)
+    rot_map = np.rot90(hm, k)
+    if k == 1:
+        assert np.array_equal(rot_map[n - 1 - j, i], hm[i, j])
+    actors = []
+    for a in sc.actors:
+        x, y = _rotate_xy(a.trajectory[:, 0], a.trajectory[:, 1], k, float(n))
+        actors.append(Actor(a.name, a.shape, np.stack([x, y, a.trajectory[:, 2] + k * math.pi / 2], axis=1)))
+    geo1 = SceneGeometry.build(make_world(rot_map, sc.horizon), actors)
+    rng = np.random.default_rng(100 + k)
+    batches = []
+    for t in (2, 9, 14):
+        st = sample_states(sc, t, 150, rng)
+        poses = state_poses(sc.world, sc.motion.headings, st)
+        x, y = _rotate_xy(poses[:, 0], poses[:, 1], k, float(n))
+        batches.append((t, poses, np.stack([x, y, poses[:, 2], poses[:, 3] + k * math.pi / 2], axis=1)))
+    cams = cameras_of(sc)
+    before = [split_renderer.counts(c, p0, t) for c in cams for t, p0, _ in batches]
+    with make_renderer(geo1) as r:
+        after = [r.counts(c, p1, t) for c in cams for t, _, p1 in batches]
+    b, a = np.concatenate(before), np.concatenate(after)
+    assert (b.sum(axis=1) > 0).sum() >= 100
+    diff = np.abs(a - b)
+    assert diff.max() <= 5, diff.max()
+    assert diff.sum() <= 1e-4 * b.sum(), (diff.sum(), b.sum())
+
+
+def test_cylinder_actors_render_and_counts_equal_reference(split, make_renderer):
+    sc = split
+    actors = [Actor(a.name, Cylinder(0.6, 2.5, 7), a.trajectory) for a in sc.actors]
+    geo = SceneGeometry.build(sc.world, actors)
+    assert geo.n_faces == 2 * 9
+    rng = np.random.default_rng(21)
+    seen = np.zeros(geo.n_faces, dtype=bool)
+    with make_renderer(geo) as r:
+        for cam in cameras_of(sc):
+            for t in (1, 8, 13):
+                poses = state_poses(sc.world, sc.motion.headings, sample_states(sc, t, 80, rng))
+                fast = r.counts(cam, poses, t)
+                assert np.array_equal(fast, r.counts(cam, poses, t, reference=True))
+                seen |= fast.any(axis=0)
+    names = np.array(geo.face_names)
+    assert all(any(n.endswith(f"/side{k}") for n in names[seen]) for k in range(7))  # every side seen
+    assert any(n.endswith("cap.top") for n in names[seen])
+
+
+# The map path: a single 6 m tall cell (10, 8) right in front of a camera at (10.5, 5.5, 2) looking
+# along +y. Its near face (y = 8, 2.5 m away, x in [10, 11]) covers image columns
+# 400 +- 0.5 / 2.5 * 500 = [300, 500) and, being 4 m above and 2 m below the eye, every row. A
+# 4 m wide actor at (10.5, 12) (near face 6 m away) spans 400 +- 2 / 6 * 500 = [233.3, 566.7] px:
+# the box must cut the hole [300, 500) into it. Column edges fall on pixel boundaries.
+BOX_CELL = (10, 8)
+BOX_POSE = np.array([10.5, 5.5, 2.0, 0.0])
+
+
+def _box_scene(with_box: bool) -> SceneGeometry:
+    hm = np.zeros((20, 20))
+    if with_box:
+        hm[BOX_CELL] = 6.0
+    # t = 0: the wide actor behind the box; t = 1: the actor far behind the camera
+    wide = box_actor("wide", [[10.5, 12.0, 0.0], [10.5, 1.0, 0.0]], width=4.0)
+    return geometry(hm, [wide], horizon=2)
+
+
+def test_geometry_shader_draws_map_cell_as_box_hiding_the_actor_behind_it(make_renderer):
+    with make_renderer(_box_scene(False)) as r:
+        control = r.ids(SMALL, BOX_POSE, 0)
+    with make_renderer(_box_scene(True)) as r:
+        ids = r.ids(SMALL, BOX_POSE, 0)
+        fast = r.counts(SMALL, BOX_POSE[None], 0)[0]
+        ref = r.counts(SMALL, BOX_POSE[None], 0, reference=True)[0]
+    assert ids.shape == (600, 800) and control.shape == (600, 800)
+    rows = np.flatnonzero((control > 0).any(axis=1))
+    cols = np.flatnonzero((control > 0).any(axis=0))
+    assert cols.min() == 233 and cols.max() == 566  # pixel centres in [233.3, 566.7]: the actor alone
+    assert (control[rows][:, 300:500] > 0).all()
+    # with the box: its columns are empty (the map writes ID 0), the actor is left and right of it
+    assert not ids[:, 300:500].any()
+    assert (ids[rows][:, 233:300] > 0).all() and (ids[rows][:, 500:567] > 0).all()
+    assert np.array_equal(ids[:, :300], control[:, :300]) and np.array_equal(ids[:, 500:], control[:, 500:])
+    # both counting paths agree with the image: exactly the actor pixels outside the hole
+    expected = int((control[:, :300] > 0).sum() + (control[:, 500:] > 0).sum())
+    assert fast.sum() == ref.sum() == expected
+    assert np.array_equal(fast, ref)
+
+
+def test_ids_and_image_are_top_row_first_and_image_differs_exactly_where_the_actor_is(make_renderer):
+    with make_renderer(_box_scene(True)) as r:
+        ids0 = r.ids(SMALL, BOX_POSE, 0)
+        ids1 = r.ids(SMALL, BOX_POSE, 1)
+        img0 = r.image(SMALL, BOX_POSE, 0)
+        img1 = r.image(SMALL, BOX_POSE, 1)
+        small = r.image(SMALL, BOX_POSE, 0, size=(200, 150))
+    assert img0.shape == (600, 800, 3) and img0.dtype == np.uint8
+    assert small.shape == (150, 200, 3) and small.dtype == np.uint8
+    assert not ids1.any()  # at t = 1 the actor is behind the camera
+    actor = ids0 > 0
+    # the actor (z in [0, 2.5], eye at 2 m) is mostly below the eye: in the lower half, top row first
+    rows = np.flatnonzero(actor.any(axis=1))
+    assert rows.min() > 250 and rows.max() > 450
+    # top rows: sky (blue above red); bottom rows outside the box: ground (not sky)
+    assert (img0[:20, :, 2].astype(int) > img0[:20, :, 0]).all()
+    differs = (img0 != img1).any(axis=2)
+    assert not differs[~actor].any()  # nothing but the actor changed
+    assert differs[actor].mean() >= 0.99
+
+
+# ------------------------------------------------------------------------------------------------
+# several renderers in one process
+# ------------------------------------------------------------------------------------------------
+
+
+def test_two_live_renderers_do_not_disturb_each_other(split, split_renderer, scenarios, make_renderer):
+    # Each Renderer owns its own GL context. Creating (or closing) a second one must not change
+    # what the first one counts: the first must make its context current before drawing.
+    merge = scenarios("merge")
+    cam = split.robots[1].camera
+    rng = np.random.default_rng(1)
+    poses = state_poses(split.world, 8, sample_states(split, 2, 200, rng))
+    a = split_renderer
+    before = a.counts(cam, poses, 2)
+    assert before.any()
+    with make_renderer(SceneGeometry.from_scenario(merge)) as b:
+        b.counts(cam, poses, 2)
+        with_b = a.counts(cam, poses, 2)
+    after_b_closed = a.counts(cam, poses, 2)
+    assert np.array_equal(with_b, before), "a renderer's counts changed while another renderer was alive"
+    assert np.array_equal(after_b_closed, before), "a renderer's counts changed after another one was closed"
+
+
+# ------------------------------------------------------------------------------------------------
+# memory
+# ------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.slow
+def test_rss_stays_flat_over_hundreds_of_thousands_of_views(split, no_pooled_renderers):
+    # Split: full sweeps of every time step (30 x 30 x 8 states x 15 steps = 108,000 views each).
+    # After one warm-up sweep (GL objects, host buffers, numpy caches) two more sweeps must not
+    # grow the resident set by more than 30 MB: a per-batch leak of even one 400 x 300 x 4 byte
+    # target (0.5 MB) over the 30 batches would exceed a few MB, a per-view leak of 100 bytes 20 MB.
+    sc = split
+    nx, ny = sc.world.shape
+    k = sc.motion.headings
+    sweep = np.array([(x, y, h) for x in range(nx) for y in range(ny) for h in range(k)])
+    poses = state_poses(sc.world, k, sweep)
+    cam = sc.robots[1].camera
+    seen = 0
+    with Renderer(SceneGeometry.from_scenario(sc)) as r:
+        for t in range(sc.horizon):
+            r.counts(cam, poses, t)
+        gc.collect()
+        start = rss_mb()
+        for _ in range(2):
+            for t in range(sc.horizon):
+                seen += int((r.counts(cam, poses, t).sum(axis=1) > 0).sum())
+        gc.collect()
+        growth = rss_mb() - start
+    print(f"RSS growth over {2 * len(sweep) * sc.horizon} views: {growth:.1f} MB")
+    assert seen > 1000
+    assert growth < 30.0, f"RSS grew by {growth:.1f} MB over {2 * len(sweep) * sc.horizon} views"
+
+
+def test_creating_and_closing_renderers_does_not_leak(split, no_pooled_renderers):
+    # One live Split renderer that has rendered costs about 10 MB of RSS (GL objects, llvmpipe
+    # buffers): 20 leaked ones would add about 200 MB. Bound: 30 MB over 20 cycles.
+    sc = split
+    geo = SceneGeometry.from_scenario(sc)
+    cam = sc.robots[1].camera
+    poses = state_poses(sc.world, 8, sample_states(sc, 2, 100, np.random.default_rng(2)))
+    with Renderer(geo) as r:  # warm-up: driver, shader compiler
+        r.counts(cam, poses, 2)
+    gc.collect()
+    start = rss_mb()
+    for _ in range(20):
+        r = Renderer(geo)
+        r.counts(cam, poses, 2)
+        r.counts(cam, poses[:3], 2, reference=True)
+        r.close()
+    gc.collect()
+    growth = rss_mb() - start
+    print(f"RSS growth over 20 renderers: {growth:.1f} MB")
+    assert growth < 30.0, f"RSS grew by {growth:.1f} MB over 20 renderers"
+
+
+# ------------------------------------------------------------------------------------------------
+# lifetime and input checks
+# ------------------------------------------------------------------------------------------------
+
+
+def _tiny() -> SceneGeometry:
+    hm = np.zeros((10, 10))
+    hm[2, 2] = 3.0
+    return geometry(hm, [box_actor("a", [[5.0, 5.0, 0.0], [5.0, 6.0, 0.0]])], horizon=2)
+
+
+def test_closed_renderer_raises_runtime_error_and_close_twice_is_fine():
+    r = Renderer(_tiny())
+    pose = np.array([[5.0, 1.0, 2.0, 0.0]])
+    assert r.counts(SMALL, pose, 0).any()
+    r.close()
+    r.close()
+    assert r.backend == "closed"
+    with pytest.raises(RuntimeError):
+        r.counts(SMALL, pose, 0)
+    with pytest.raises(RuntimeError):
+        r.counts(SMALL, pose, 0, reference=True)
+    with pytest.raises(RuntimeError):
+        r.ids(SMALL, pose[0], 0)
+    with pytest.raises(RuntimeError):
+        r.image(SMALL, pose[0], 0)
+    with Renderer(_tiny()) as r2:
+        pass
+    r2.close()  # after the context manager closed it
+
+
+@pytest.mark.parametrize("poses", [
+    np.zeros((3,)), np.zeros((2, 3)), np.zeros((2, 5)), np.zeros((2, 4, 1)),
+    np.array([[5.0, 1.0, np.nan, 0.0]]), np.array([[5.0, np.inf, 2.0, 0.0]]),
+], ids=["1-D", "n x 3", "n x 5", "3-D", "nan", "inf"])
+def test_bad_poses_raise_value_error(poses, make_renderer):
+    with make_renderer(_tiny()) as r:
+        with pytest.raises(ValueError):
+            r.counts(SMALL, poses, 0)
+        with pytest.raises(ValueError):
+            r.counts(SMALL, poses, 0, reference=True)
+
+
+@pytest.mark.parametrize("t", [-1, 2, 100])
+def test_time_step_out_of_range_raises_value_error(t, make_renderer):
+    pose = np.array([[5.0, 1.0, 2.0, 0.0]])
+    with make_renderer(_tiny()) as r:
+        with pytest.raises(ValueError, match="time step"):
+            r.counts(SMALL, pose, t)
+        with pytest.raises(ValueError, match="time step"):
+            r.ids(SMALL, pose[0], t)
+
+
+@pytest.mark.parametrize("t", [0.5, 1.0, True], ids=["0.5", "1.0", "True"])
+def test_non_integer_time_step_raises_value_error(t, make_renderer):
+    pose = np.array([[5.0, 1.0, 2.0, 0.0]])
+    with make_renderer(_tiny()) as r:
+        with pytest.raises(ValueError, match="time step"):
+            r.counts(SMALL, pose, t)
+
+
+def test_unknown_reduction_raises_value_error():
+    with pytest.raises(ValueError, match="reduction"):
+        Renderer(_tiny(), reduction="atomics")

@@ -1,0 +1,56 @@
+"""runs.tasks: the task lists of sweep and reproduce, and what is left to do."""
+
+from __future__ import annotations
+
+from greedy_perspectives.runs.tasks import PAPER_SCENARIOS, Task, load_name, make_tasks, pending, reproduce_tasks
+
+
+def test_make_tasks_is_the_cross_product_in_order_with_one_formation_run_per_compat():
+    tasks = make_tasks(["split", "merge"], ["sequential", "formation"], [1, 0, 99], ("paper", "authors-code"), "g")
+    assert [(t.scenario, t.planner, t.start, t.compat) for t in tasks] == [
+        ("split", "sequential", 1, "paper"), ("split", "sequential", 0, "paper"),
+        ("split", "sequential", 1, "authors-code"), ("split", "sequential", 0, "authors-code"),
+        ("split", "formation", None, "paper"), ("split", "formation", None, "authors-code"),
+        ("merge", "sequential", 1, "paper"), ("merge", "sequential", 0, "paper"),
+        ("merge", "sequential", 1, "authors-code"), ("merge", "sequential", 0, "authors-code"),
+        ("merge", "formation", None, "paper"), ("merge", "formation", None, "authors-code")]
+    assert {t.group for t in tasks} == {"g"}  # start 99 does not exist: dropped
+    assert len(make_tasks(["split"], ["nocol"])) == 10  # starts None: every start
+
+
+def test_task_stems_use_the_scenarios_own_name():
+    assert Task("scenarios/split", "sequential", 2, robots=3).stem("split") == "split-sequential-k03-2"
+    assert load_name("split") == "split"
+
+
+def test_reproduce_tasks_cover_the_papers_experiments():
+    tasks = reproduce_tasks()
+    by: dict[str, list[Task]] = {}
+    for t in tasks:
+        by.setdefault(t.group, []).append(t)
+    main = by["main"]
+    assert {(t.scenario, t.planner, t.compat) for t in main} >= {
+        (s, p, c) for s in PAPER_SCENARIOS for p in ("sequential", "nocol", "formation")
+        for c in ("paper", "authors-code")}
+    assert len([t for t in main if t.planner == "sequential" and t.compat == "paper"]) == 50
+    scaling = by["scaling"]
+    assert {t.robots for t in scaling} == set(range(1, 19)) and len(scaling) == 180
+    assert all(t.fresh_cache and t.scenario == "large" for t in scaling)
+    assert {t.scenario for t in by["round-robin"]} == {"split", "corridor"}
+
+
+def test_reproduce_tasks_narrowed_to_one_scenario_and_start():
+    tasks = reproduce_tasks(["split"], [0], scaling=True)  # scaling needs large: none
+    assert {t.scenario for t in tasks} == {"split"} and {t.start for t in tasks} == {0, None}
+    assert {t.group for t in tasks} == {"main", "quirks", "round-robin"}
+
+
+def test_pending_skips_runs_whose_json_exists_unless_forced(tmp_path):
+    tasks = make_tasks(["split"], ["sequential"], [0, 1])
+    (tmp_path / "runs").mkdir()
+    (tmp_path / "runs" / "split-sequential-1.json").write_text("{}")
+    (tmp_path / "runs" / "split-sequential-0.csv").write_text("")  # a CSV alone is not a finished run
+    todo, done = pending(tasks, tmp_path)
+    assert [t.start for t in todo] == [0] and done == ["split-sequential-1"]
+    todo, done = pending(tasks, tmp_path, force=True)
+    assert todo == tasks and done == []
