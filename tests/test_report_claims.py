@@ -131,3 +131,84 @@ def test_traj_claim_takes_the_split_views_verdict_or_says_why_not():
     err = check_traj(evidence([], traj={"error": "not evaluated (RuntimeError: no GL)"}))
     assert (err.status, err.ours) == (NOTRUN_MARK, "not evaluated (RuntimeError: no GL)")
     assert claims(ReportData([]), {"paper": {"verdict": False, "summary": "s"}})[-1].status == FAILS
+
+
+# Every verdict both ways: each claim on a constructed run set where it holds and one where it fails.
+
+
+def test_gain_fails_when_the_average_is_off_by_more_than_three_points_though_sequential_wins():
+    runs = [r for s in paper.SEQ_VS_FORMATION_SCENARIOS for r in main_runs(s, form=100.0, seq=100.0 * 1.30)]
+    c = check_gain(evidence(runs))
+    assert c.status == FAILS and "better in 3/3" in c.ours  # +30% everywhere: wins, but not 13.9 +- 3
+    runs = [r for s in paper.SEQ_VS_FORMATION_SCENARIOS for r in main_runs(s, form=100.0, seq=100.0 * 1.11)]
+    assert check_gain(evidence(runs)).status == HOLDS  # 11 % is within 3 points of 13.9 %
+    runs = [r for s in paper.SEQ_VS_FORMATION_SCENARIOS for r in main_runs(s, form=100.0, seq=100.0 * 1.10)]
+    assert check_gain(evidence(runs)).status == FAILS  # 3.9 points off
+
+
+@pytest.mark.parametrize("seq, status", [(115.5, HOLDS), (120.9, HOLDS), (114.9, FAILS), (80.0, FAILS)])
+def test_forest_gain_both_sides_of_the_three_point_band(seq, status):
+    assert check_forest(evidence(main_runs("forest", form=100.0, seq=seq))).status == status
+    assert check_forest(evidence(main_runs("forest", form=100.0))).status == NOTRUN_MARK
+
+
+def test_similar_fails_on_either_planner_or_either_scenario():
+    good = main_runs("split", form=100.0, seq=100.0, noc=100.0) + main_runs("large", form=50.0, seq=50.0, noc=50.0)
+    assert check_similar(evidence(good)).status == HOLDS
+    for i, per in ((2, 94.0), (4, 53.0), (5, 47.0)):  # Split w/o, Large Seq., Large w/o
+        bad = [dict(r) for r in good]
+        bad[i]["per_robot_view_reward"] = per
+        assert check_similar(evidence(bad)).status == FAILS, (i, per)
+
+
+def test_constraints_fail_when_any_one_scenario_changes_by_more_than_2_percent():
+    runs = main_runs("split", seq=100.0, noc=100.0) + main_runs("forest", seq=97.0, noc=100.0)
+    assert check_constraints(evidence(runs)).status == FAILS
+    assert check_constraints(evidence(runs[:2])).status == HOLDS
+    assert check_constraints(evidence([])).status == NOTRUN_MARK
+
+
+def test_collide_fails_when_one_scenario_of_several_never_collides():
+    runs = main_runs("split", noc=1.0, rc=0.5) + main_runs("merge", noc=1.0, rc=0.0)
+    assert check_collide(evidence(runs)).status == FAILS
+    assert check_collide(evidence([])).status == NOTRUN_MARK
+
+
+def test_no_collisions_fails_on_a_sequential_collision_and_ignores_environment_collisions():
+    runs = main_runs("split", seq=1.0, env_collisions=3)
+    assert check_no_collisions(evidence(runs)).status == HOLDS
+    runs[0]["inter_robot_collisions"] = 1
+    assert check_no_collisions(evidence(runs)).status == FAILS
+    assert check_no_collisions(evidence([])).status == NOTRUN_MARK
+
+
+def test_diminishing_fails_on_constant_or_growing_increments_and_on_a_drop():
+    ok = evidence([], scaling=_rows([1.0, 2.0, 3.0, 4.0], [100.0, 160.0, 200.0, 220.0]))
+    assert check_diminishing(ok).status == HOLDS
+    for totals in ([100.0, 150.0, 200.0, 250.0],  # linear: later increments not smaller
+                   [100.0, 120.0, 160.0, 220.0],  # increasing returns
+                   [100.0, 200.0, 190.0, 195.0]):  # total drops by 5 % at one step
+        assert check_diminishing(evidence([], scaling=_rows([1.0, 2.0, 3.0, 4.0], totals))).status == FAILS, totals
+
+
+def test_linear_fails_on_an_exponential_time():
+    assert check_linear(evidence([], scaling=_rows([1.0, 2.0, 4.0, 8.0, 16.0, 32.0], [1.0] * 6))).status == FAILS
+    assert check_linear(evidence([], scaling=_rows([1.0, 2.1, 2.9, 4.0], [1.0] * 4))).status == HOLDS
+
+
+@pytest.mark.parametrize("times, status", [
+    ([10.0, 14.0, 18.0], HOLDS),  # 10 s >= 2 x 4 s
+    ([10.0, 15.0, 20.0], HOLDS),  # exactly 2x
+    ([10.0, 16.0, 22.0], FAILS),  # 10 s < 2 x 6 s
+    ([10.0, 20.0, 30.0, 40.0], FAILS),  # every robot costs the same: growth does not slow
+    ([10.0, 9.0, 8.0], HOLDS),  # later increments <= 0: growth stopped after the first robot
+])
+def test_slows_by_one_rule_both_ways(times, status):
+    c = check_slows(evidence([], scaling=_rows(times, [1.0] * len(times))))
+    assert c.status == status
+    assert c.ours.endswith("later increments ≤ 0") == (times[-1] <= times[0])
+
+
+def test_traj_fails_on_a_false_verdict():
+    c = check_traj(evidence([], traj={"verdict": False, "summary": "t=9: 3 robots view actor 0"}))
+    assert (c.status, c.holds, c.ours) == (FAILS, False, "t=9: 3 robots view actor 0")

@@ -243,7 +243,12 @@ def check_linear(ev: Evidence) -> Claim:
 
 
 def check_slows(ev: Evidence) -> Claim:
-    """The first robot is much slower than each later one (needs >= 3 team sizes from 1 robot)."""
+    """The first robot is much slower than each later one (needs >= 3 team sizes from 1 robot).
+
+    One rule decides: the 1-robot time ``t1 >= SLOWS_FACTOR * mean(later increments)``. When the
+    later increments average <= 0 (time stops growing after the first robot) the rule holds because
+    growth has slowed completely, not by a special case; a first robot that costs less than twice the
+    mean increment fails however the increments are signed."""
     rows = ev.scaling
     ks = [r["robots"] for r in rows]
     ok: bool | None = None
@@ -256,8 +261,6 @@ def check_slows(ev: Evidence) -> Claim:
         ours = (f"first robot {first_cost:.2f} s; mean increment per later robot {later:.2f} s "
                 f"(ratio {first_cost / later:.1f})" if ks[0] == 1 and later > 0 else
                 (f"first robot {first_cost:.2f} s; later increments ≤ 0" if ks[0] == 1 else NOT_RUN))
-        if ks[0] == 1 and later <= 0:
-            ok = True
     return _claim("slows", ev, ok, ours, "Fig. scale (no numbers given)",
                   f"the 1-robot time ≥ {SLOWS_FACTOR:g}× the mean time added per further robot")
 
