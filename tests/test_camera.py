@@ -131,3 +131,60 @@ def test_mvp_is_projection_times_view():
     m = mvp_matrices(cam, poses)
     assert m.shape == (2, 4, 4) and m.dtype == np.float64
     assert np.array_equal(m, projection(cam)[None] @ view_matrices(poses, cam.tilt))
+
+
+# ------------------------------------------------------------------------------------------------
+# the convention end to end, by hand (REFERENCE.md "Robots and cameras"): a camera mounted the
+# wrong way (tilt -> pi - tilt, pitched up; heading offset; mirrored image) fails these directly
+# ------------------------------------------------------------------------------------------------
+
+
+def _pixel(cam: Camera, pose: list[float], point: list[float]) -> tuple[float, float, float]:
+    """GL window coordinates (x right, y up from the bottom row, px) and depth (m) of a world point."""
+    clip = mvp_matrices(cam, np.array([pose]))[0] @ [*point, 1.0]
+    ndc = clip[:3] / clip[3]
+    return (ndc[0] + 1) / 2 * cam.width, (ndc[1] + 1) / 2 * cam.height, clip[3]
+
+
+@pytest.mark.parametrize("tilt, below_deg", [(1.4, 90 - math.degrees(1.4)), (1.2, 90 - math.degrees(1.2))])
+def test_optical_axis_at_the_shipped_tilts_points_down_ahead_along_plus_y_at_heading_0(tilt, below_deg):
+    axis = view_matrices(np.array([[0.0, 0.0, 5.0, 0.0]]), tilt)[0][2, :3] * -1.0  # camera -z in world
+    np.testing.assert_allclose(axis, [0.0, math.sin(tilt), -math.cos(tilt)], atol=1e-15)
+    assert axis[2] < 0 and axis[1] > 0  # below the horizon, ahead
+    assert math.degrees(math.asin(-axis[2])) == pytest.approx(below_deg, abs=1e-12)  # 9.79 deg and 21.25 deg
+
+
+@pytest.mark.parametrize("tilt", [1.4, 1.2])
+def test_the_ground_point_on_the_optical_axis_is_the_image_centre_of_the_reference_camera(tilt):
+    cam = Camera(2500.0, 4000, 3000, tilt)  # REFERENCE.md intrinsics
+    # from 5 m up, the axis meets the ground 5 tan(tilt) m ahead (+y at heading 0): 28.99 m at 1.4
+    x, y, depth = _pixel(cam, [0.0, 0.0, 5.0, 0.0], [0.0, 5.0 * math.tan(tilt), 0.0])
+    assert (x, y) == (pytest.approx(2000.0, abs=1e-6), pytest.approx(1500.0, abs=1e-6))
+    assert depth == pytest.approx(5.0 / math.cos(tilt), rel=1e-12)
+
+
+def test_a_known_point_lands_on_the_pixel_computed_by_hand_from_focal_2500():
+    cam = Camera(2500.0, 4000, 3000, 1.4)
+    s, c = math.sin(1.4), math.cos(1.4)
+    # 10 m along the axis, 1 m to the camera's right (world +x at heading 0) and 0.5 m up the image
+    # (camera +y = world (0, cos 1.4, sin 1.4)): pixel (2000 + 2500 * 1/10, 1500 + 2500 * 0.5/10)
+    point = [1.0, 10 * s + 0.5 * c, 5.0 - 10 * c + 0.5 * s]
+    x, y, depth = _pixel(cam, [0.0, 0.0, 5.0, 0.0], point)
+    assert (x, y, depth) == (pytest.approx(2250.0, abs=1e-6), pytest.approx(1625.0, abs=1e-6),
+                             pytest.approx(10.0, abs=1e-12))
+
+
+@pytest.mark.parametrize("heading, ahead, right", [
+    (0, (0.0, 1.0), (1.0, 0.0)),  # heading 0: looks along +y, world +x on the image's right
+    (2, (-1.0, 0.0), (0.0, 1.0)),  # heading 2 of 8 (pi/2, counter-clockwise): looks along -x
+    (4, (0.0, -1.0), (-1.0, 0.0)),
+])
+def test_heading_k_turns_the_view_counter_clockwise_by_2_pi_k_over_8(heading, ahead, right):
+    cam = Camera(2500.0, 4000, 3000, math.pi / 2)  # level camera: a point 10 m ahead at eye height
+    pose = state_poses(_world(grid_size=1.0, altitude=5.0), 8, np.array([[0, 0, heading]]))[0].tolist()
+    eye = np.array(pose[:3])
+    x, y, depth = _pixel(cam, pose, (eye + [10 * ahead[0], 10 * ahead[1], 0.0]).tolist())
+    assert (x, y, depth) == (pytest.approx(2000.0, abs=1e-6), pytest.approx(1500.0, abs=1e-6),
+                             pytest.approx(10.0, abs=1e-9))
+    x, _, _ = _pixel(cam, pose, (eye + [10 * ahead[0] + right[0], 10 * ahead[1] + right[1], 0.0]).tolist())
+    assert x == pytest.approx(2250.0, abs=1e-6)  # 1 m to the right, 10 m away: +250 px
