@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from greedy_perspectives.metrics import collisions
-from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.oracle import OracleStats, RewardOracle
 from greedy_perspectives.planners import plan
-from greedy_perspectives.planners.sequential import stationary_flags
+from greedy_perspectives.planners.sequential import plan_round_robin, plan_sequential, stationary_flags
 from greedy_perspectives.rewards import marginal_gain, view_reward
 
 from .planning_world import (
@@ -137,3 +137,92 @@ def plan_space_states(sc, robot):
 
     space = mdp.build(sc.world, sc.motion, tuple(int(v) for v in sc.start_states(0)[robot]))
     return space.all_states()
+
+
+# ------------------------------------------------------------------------------------------------
+# round robin against the exact joint optimum, on constructed instances where sequential is not
+# optimal (a table of densities per state: no rendering, so the joint optimum can be enumerated)
+# ------------------------------------------------------------------------------------------------
+
+
+class TableOracle:
+    """A DensityOracle answering from a table ``dens[robot, x, y, heading, t] -> (F,)`` px/m^2."""
+
+    def __init__(self, table: np.ndarray):
+        self.table = table.astype(np.float32)
+        self.stats = OracleStats()
+
+    @property
+    def n_faces(self) -> int:
+        return self.table.shape[-1]
+
+    @property
+    def face_areas(self) -> np.ndarray:
+        return np.ones(self.n_faces)
+
+    @property
+    def face_actor(self) -> np.ndarray:
+        return np.zeros(self.n_faces, dtype=np.int64)
+
+    def densities(self, robot, states, inside="blind"):
+        s = np.asarray(states)
+        self.stats.hits += len(s)
+        return self.table[robot, s[:, 0], s[:, 1], s[:, 2], s[:, 3]]
+
+    def densities_at(self, camera, poses, t, inside="blind"):
+        raise NotImplementedError("the sequential planners ask for states only")
+
+
+def _contested(seed: int, sc) -> np.ndarray:
+    """Sparse random densities on 2 faces that both robots can reach: greedy order matters."""
+    rng = np.random.default_rng(seed)
+    nx, ny = sc.world.shape
+    shape = (sc.n_robots, nx, ny, sc.motion.headings, sc.horizon, 2)
+    return rng.exponential(1.0, shape) * (rng.random(shape) < 0.05) * 100.0
+
+
+def _joint(sc, oracle):
+    """Every trajectory of each robot (unconstrained) and the objective of every pair."""
+    eps = sc.planner.stationary_reward
+    trajs = [enumerate_trajectories(sc, s) for s in sc.start_states(0)]
+    dens = [trajectory_densities(oracle, i, tr) for i, tr in enumerate(trajs)]
+    stat = [stationary_value(tr, eps) for tr in trajs]
+    joint = np.sqrt(dens[0][:, None] + dens[1][None, :]).sum(axis=(2, 3)) + stat[0][:, None] + stat[1][None, :]
+    return trajs, joint
+
+
+def _index(trajs, states):
+    return next(k for k, tr in enumerate(trajs) if np.array_equal(tr, states[:, :3]))
+
+
+@pytest.mark.parametrize("seed", [6, 8, 16])
+def test_round_robin_improves_a_suboptimal_sequential_plan_to_the_exact_joint_optimum(tmp_path, seed):
+    sc = tiny_scenario(tmp_path, eps=0.0)
+    oracle = TableOracle(_contested(seed, sc))
+    trajs, joint = _joint(sc, oracle)
+    optimum = float(joint.max())
+    seq = plan_sequential(sc, oracle, 0, constraints=False)
+    rr = plan_round_robin(sc, oracle, 0, constraints=False, rounds=5)
+    assert seq.objective < optimum - 1e-6  # the instance: sequential is not optimal
+    assert rr.info["robots_changed_per_round"][0] >= 1  # round robin changed a plan ...
+    assert any(not np.array_equal(a.states, b.states) for a, b in zip(seq.robots, rr.robots))
+    assert rr.objective == pytest.approx(optimum, rel=1e-6)  # ... and reached the exact optimum here
+    i0, i1 = (_index(trajs[k], rr.robots[k].states) for k in (0, 1))
+    assert joint[i0, i1] == pytest.approx(rr.objective, rel=1e-6)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 6, 7])
+def test_round_robin_ends_where_no_single_robot_can_improve(tmp_path, seed):
+    """What round robin guarantees on any instance: a plan no robot can improve alone (by brute force).
+    Seeds 0 and 7 are instances where that local optimum is below the joint optimum (and equals
+    sequential's): round robin is coordinate ascent, not an exact joint search."""
+    sc = tiny_scenario(tmp_path, eps=0.0)
+    oracle = TableOracle(_contested(seed, sc))
+    trajs, joint = _joint(sc, oracle)
+    rr = plan_round_robin(sc, oracle, 0, constraints=False, rounds=10)
+    assert rr.info["rounds"] < 10  # it converged
+    i0, i1 = (_index(trajs[k], rr.robots[k].states) for k in (0, 1))
+    assert joint[i0, i1] == pytest.approx(rr.objective, rel=1e-6)
+    assert joint[:, i1].max() <= rr.objective * (1 + 1e-6) and joint[i0, :].max() <= rr.objective * (1 + 1e-6)
+    if seed in (0, 7):
+        assert rr.objective < joint.max() - 1e-3
