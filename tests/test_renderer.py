@@ -331,9 +331,16 @@ def test_density_follows_the_inverse_square_law_at_the_paper_render_scale(make_r
         counts = r.counts(sc_cam, poses, 0)
     front = [i for i, n in enumerate(geo.face_names) if n.startswith("a/side-y.")]
     dens = counts[:, front].sum(axis=1) * sc_cam.count_scale / geo.face_areas[front].sum()
-    # at 400 x 300 px the face is 31 x 78 px (d = 8) and 16 x 39 px (d = 16): allow 2 (w + h) / (w h)
-    assert abs(dens[0] / (2500 / 8) ** 2 - 1) <= 2 * (31 + 78) / (31 * 78)
-    assert abs(dens[1] / (2500 / 16) ** 2 - 1) <= 2 * (16 + 39) / (16 * 39)
+    # At 400 x 300 px (focal 250 px) the 1 x 2.5 m face centred on the axis spans x = 200 +- 125/d,
+    # y = 150 +- 312.5/d px; GL covers the pixels whose centres (k + 0.5) lie inside: exactly
+    # 32 x 78 px at d = 8 ([184.4, 215.6] x [110.9, 189.1]) and 16 x 40 px at d = 16
+    # ([192.2, 207.8] x [130.5, 169.5]). So the count is exact, and the density is off the inverse
+    # square law only by that pixel rounding: +2.2 % (d = 8) and +4.9 % (d = 16), computed here.
+    assert counts[:, front].sum(axis=1).tolist() == [32 * 78, 16 * 40]
+    for k, (d, w, h) in enumerate(((8.0, 32, 78), (16.0, 16, 40))):
+        rounding = (w * h) / ((250 / d) ** 2 * 2.5)  # covered pixels / projected area in px
+        assert dens[k] / (2500 / d) ** 2 == pytest.approx(rounding, rel=1e-6)
+        assert abs(rounding - 1) < 0.05
 
 
 @pytest.mark.slow
