@@ -50,15 +50,19 @@ def test_a_killed_sweep_resumes_with_only_the_missing_runs(tmp_path):
 
 
 def test_two_sweeps_with_two_workers_give_identical_results_apart_from_timing(tmp_path):
+    # separate oracle caches: the second sweep renders every view itself instead of reading the first's
     tasks = make_tasks(["split", "corridor"], ["sequential", "nocol"], [0, 1])
-    a, b, cache = tmp_path / "a", tmp_path / "b", tmp_path / "cache"
-    ra = sweep(tasks, a, workers=2, cache_dir=cache)
-    rb = sweep(tasks, b, workers=1, cache_dir=cache)
+    a, b = tmp_path / "a", tmp_path / "b"
+    ra = sweep(tasks, a, workers=2, cache_dir=tmp_path / "cache-a")
+    rb = sweep(tasks, b, workers=1, cache_dir=tmp_path / "cache-b")
     assert ra.ok and rb.ok and len(ra.done) == len(tasks) == len(rb.done)
+    for out in (a, b):
+        misses = [json.loads(p.read_text())["cache"]["misses"] for p in sorted((out / "runs").glob("*.json"))]
+        assert len(misses) == len(tasks) and sum(misses) > 0, misses  # each sweep rendered
     write_summary(a)
     write_summary(b)
     assert _summary_without_timing(a) == _summary_without_timing(b)
     for path in sorted(run_dir(a).glob("*.csv")):
         assert path.read_bytes() == (run_dir(b) / path.name).read_bytes()
     # the spawned worker processes wrote the cache given as an argument (chunk names end in -<pid>-<n>)
-    assert len({p.stem.split("-")[-2] for p in cache.rglob("*.gpc")}) >= 2
+    assert len({p.stem.split("-")[-2] for p in (tmp_path / "cache-a").rglob("*.gpc")}) >= 2
