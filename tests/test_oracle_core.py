@@ -6,17 +6,21 @@ Oracles are used one at a time (``with``): each owns a renderer, hence a GL cont
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
+import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import greedy_perspectives
 from greedy_perspectives import rewards
 from greedy_perspectives import scenario as scenario_mod
 from greedy_perspectives.camera import state_poses
 from greedy_perspectives.oracle import DensityOracle, RewardOracle, marginal_gain, view_reward
+from greedy_perspectives.oracle.core import CODE_FILES, code_digest
 from greedy_perspectives.render.programs import shader_digest
 
 from .oracle_world import TIMES, states_near_actors
@@ -236,6 +240,7 @@ def test_camera_key_is_the_documented_hash_so_existing_caches_stay_valid(split):
     o = RewardOracle(split, cache_dir=False)
     cam = split.robots[0].camera
     desc = {"version": RENDERER_VERSION, "geometry": o.geometry.digest(), "shaders": shader_digest(),
+            "code": code_digest(),
             "camera": [cam.focal, cam.width, cam.height, cam.tilt, cam.render_scale, cam.near, cam.far],
             "grid": [split.world.grid_size, split.world.flight_altitude, split.motion.headings]}
     assert o.camera_key(cam) == hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
@@ -294,3 +299,80 @@ def test_default_cache_dir_follows_the_environment(monkeypatch, tmp_path):
     assert default_cache_dir() == tmp_path / "xdg" / "greedy-perspectives"
     monkeypatch.delenv("XDG_CACHE_HOME")
     assert default_cache_dir() == Path(os.path.expanduser("~")) / ".cache" / "greedy-perspectives"
+
+
+# every input that decides an answer changes the key (the cache must never serve a stale answer)
+
+
+@pytest.mark.parametrize("field, value", [
+    ("focal", 2400.0), ("width", 4001), ("height", 2999), ("tilt", 1.3), ("render_scale", 0.2),
+    ("near", 0.2), ("far", 900.0)])
+def test_camera_key_changes_with_every_camera_parameter(split, field, value):
+    o = RewardOracle(split, cache_dir=False)
+    cam = split.robots[1].camera
+    assert getattr(cam, field) != value
+    assert o.camera_key(dataclasses.replace(cam, **{field: value})) != o.camera_key(cam)
+
+
+def test_camera_key_changes_with_the_inside_mode(split):
+    o = RewardOracle(split, cache_dir=False)
+    cam = split.robots[1].camera
+    assert o.camera_key(cam, "near-clip") != o.camera_key(cam, "blind") == o.camera_key(cam)
+
+
+def test_camera_key_changes_with_the_shader_sources(split, monkeypatch):
+    from greedy_perspectives.render import programs
+
+    cam = split.robots[1].camera
+    k0 = RewardOracle(split, cache_dir=False).camera_key(cam)
+    plain = programs.shader_source
+    monkeypatch.setattr(programs, "shader_source",
+                        lambda name, defines=(): plain(name, defines) + ("// edit\n" if name == "count.comp" else ""))
+    assert RewardOracle(split, cache_dir=False).camera_key(cam) != k0
+
+
+def _package_copy(tmp_path):
+    """A copy of the package's CODE_FILES under ``tmp_path`` (what code_digest reads)."""
+    src = Path(greedy_perspectives.__file__).parent
+    for name in CODE_FILES:
+        (tmp_path / name).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(src / name, tmp_path / name)
+    return tmp_path
+
+
+@pytest.mark.parametrize("name", CODE_FILES)
+def test_camera_key_changes_when_the_code_that_decides_the_answer_changes(split, tmp_path, monkeypatch, name):
+    from greedy_perspectives.oracle import core
+
+    cam = split.robots[1].camera
+    k0 = RewardOracle(split, cache_dir=False).camera_key(cam)
+    root = _package_copy(tmp_path)
+    monkeypatch.setattr(core, "_package_root", lambda: root)
+    assert code_digest() == core.code_digest() and RewardOracle(split, cache_dir=False).camera_key(cam) == k0
+    with open(root / name, "a") as fh:
+        fh.write("\n# a culling or renderer edit without a RENDERER_VERSION bump\n")
+    assert RewardOracle(split, cache_dir=False).camera_key(cam) != k0
+
+
+def test_code_files_cover_every_package_module_the_renderer_uses():
+    """A new module the renderer or the culling imports must join CODE_FILES or be listed here with why."""
+    import ast
+
+    excluded = {"scenario",  # Camera/World values: their numbers are in the key (camera, geometry digest)
+                "render/context.py", "render/palette.py",  # GL context creation; colours of images only
+                "render/programs.py",  # shader loading: the shader digest is in the key
+                "rewards.py", "oracle/protocol.py",  # reward maths on top of answers; the interface types
+                "oracle/store.py"}  # the chunk file format: its own magic and header checks
+    root = Path(greedy_perspectives.__file__).parent
+    for name in CODE_FILES:
+        pkg = (root / name).parent
+        for node in ast.walk(ast.parse((root / name).read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level > 0:
+                base = pkg
+                for _ in range(node.level - 1):
+                    base = base.parent
+                mod = base.joinpath(*(node.module or "").split("."))
+                rel = mod.relative_to(root).as_posix()
+                target = rel if mod.is_dir() else rel + ".py"
+                assert target in CODE_FILES or target in excluded or rel in excluded, (
+                    f"{name} imports {target}: add it to CODE_FILES or explain the exclusion")

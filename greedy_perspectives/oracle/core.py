@@ -12,11 +12,13 @@ The reward maths on top of densities lives in :mod:`greedy_perspectives.rewards`
 Answers are memoised per camera model and persisted on disk (default
 ``~/.cache/greedy-perspectives``, or ``$GREEDY_PERSPECTIVES_CACHE``; see :mod:`.store`), under a
 key that hashes everything that changes them: the drawn geometry (height map, actor meshes and
-trajectories), the camera model (intrinsics, tilt, render scale, near, far), the shader sources
-and :data:`RENDERER_VERSION`. Robots with the same camera share entries; robots with different
-cameras (the shipped tilts 1.2 and 1.4) never do (the authors' cache, keyed by state only,
-shares them). Each distinct state or pose is rendered once per camera; within a query, misses are
-rendered in one batch per time step. Answers never depend on the order of queries.
+trajectories), the camera model (intrinsics, tilt, render scale, near, far), the shader sources,
+the Python sources that decide the answer (:data:`CODE_FILES`, digested by :func:`code_digest`, so
+a culling or renderer edit cannot serve stale answers) and :data:`RENDERER_VERSION`. Robots with
+the same camera share entries; robots with different cameras (the shipped tilts 1.2 and 1.4) never
+do (the authors' cache, keyed by state only, shares them). Each distinct state or pose is rendered
+once per camera; within a query, misses are rendered in one batch per time step. Answers never
+depend on the order of queries.
 
 Warnings (a damaged cache file, a cache folder that cannot be written) go to the
 ``greedy_perspectives.oracle`` logger; ``quiet=True`` silences them.
@@ -29,6 +31,8 @@ import json
 import logging
 import os
 import time
+from importlib import resources
+from importlib.abc import Traversable
 from pathlib import Path
 
 import numpy as np
@@ -43,13 +47,33 @@ from ..scenario import Camera, Scenario, check_poses, check_states
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
 
-__all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION"]
+__all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION", "CODE_FILES", "code_digest"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
 CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
 # Bump when the renderer's output changes without a shader change (part of the cache key).
 RENDERER_VERSION = "2"
+#: The package's Python sources that decide a density answer (camera matrices, the drawn
+#: geometry, CPU culling, the GL renderer and its readback, the count-to-density step in this
+#: file): their text is part of the cache key. Any edit of them, comments included, starts a new
+#: cache (conservative: a stale answer is worse than a re-render).
+CODE_FILES = ("camera.py", "geometry.py", "render/culling.py", "render/renderer.py", "oracle/core.py")
+
+
+def _package_root() -> Traversable:
+    """The installed package folder (tests point it at a copy)."""
+    return resources.files("greedy_perspectives")
+
+
+def code_digest() -> str:
+    """A SHA-256 hex digest of :data:`CODE_FILES` (path, then text, per file): part of the cache key."""
+    root = _package_root()
+    h = hashlib.sha256()
+    for name in CODE_FILES:
+        h.update(name.encode())
+        h.update(root.joinpath(name).read_bytes())
+    return h.hexdigest()
 
 
 def default_cache_dir() -> Path:
@@ -112,6 +136,7 @@ class RewardOracle:
             self.cache_dir, self.n_faces, quiet=quiet, on_corrupt=lambda path: self.stats.corrupt_chunks.append(path))
         self._tables: dict[str, _StateTable] = {}
         self._shader_digest = shader_digest()
+        self._code_digest = code_digest()
         nx, ny = scenario.world.shape
         self._shape = (scenario.horizon, nx, ny, scenario.motion.headings)  # (T, nx, ny, K)
 
@@ -156,6 +181,7 @@ class RewardOracle:
             "version": RENDERER_VERSION,
             "geometry": self._geometry_digest,
             "shaders": self._shader_digest,
+            "code": self._code_digest,
             "camera": [camera.focal, camera.width, camera.height, camera.tilt, camera.render_scale,
                        camera.near, camera.far],
             "grid": [self.scenario.world.grid_size, self.scenario.world.flight_altitude,
