@@ -740,3 +740,28 @@ def test_non_integer_time_step_raises_value_error(t, make_renderer):
 def test_unknown_reduction_raises_value_error():
     with pytest.raises(ValueError, match="reduction"):
         Renderer(_tiny(), reduction="atomics")
+
+
+def test_near_clip_from_inside_obstacles_equals_the_plain_full_frame_render(scenarios, renderers):
+    """The authors' view from inside an obstacle (``inside="near-clip"``): Forest's formation robots
+    that sit inside trees, every step. The fast path must equal the plain full-frame draw (what the
+    authors' renderer does: no special case for a camera inside a box), and ``blind`` sees nothing."""
+    from greedy_perspectives.planners.formation import formation_poses
+
+    sc = scenarios("forest")
+    r = renderers("forest")
+    cam = sc.formation.camera
+    n_inside = n_seeing = 0
+    for t in range(0, sc.horizon, 3):
+        poses = formation_poses(sc, t).reshape(-1, 4)
+        poses = poses[r.inside_obstacle(poses)]
+        if not len(poses):
+            continue
+        got = r.counts(cam, poses, t, inside="near-clip")
+        ref = r.counts(cam, poses, t, reference=True, inside="near-clip")
+        bad = np.flatnonzero((got != ref).any(axis=1))
+        assert not len(bad), f"t {t}: pose {poses[bad[0]]}: {got[bad[0]].sum()} vs {ref[bad[0]].sum()} px"
+        assert not r.counts(cam, poses, t).any()  # blind: inside an obstacle sees nothing
+        n_inside += len(poses)
+        n_seeing += int((ref.sum(axis=1) > 0).sum())
+    assert n_inside >= 5 and n_seeing >= 1, (n_inside, n_seeing)  # the case occurs and is not trivially empty
