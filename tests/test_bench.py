@@ -14,14 +14,14 @@ RENDER_KEYS = {"naive_states_per_s", "states_per_s", "ratio", "ratio_per_round",
                "readback_vs_compute", "sweep_states_per_s", "sweep_compute_states_per_s", "sweep_states",
                "sample_states", "rounds", "counts_equal_reference", "backend", "renderer"}
 PLAN_KEYS = {"scenario", "planner", "start", "robots", "cold_seconds", "warm_disk_seconds", "warm_memory_seconds",
-             "states_explored", "authors_cpp_seconds", "speedup_vs_authors_cold", "same_plan_from_disk_cache",
+             "states_explored", "authors_cpp_seconds", "authors_cpp_seconds_source", "same_plan_from_disk_cache",
              "warm_disk_misses", "rounds"}
 SERVICE_KIND_KEYS = {"inprocess_views_per_s", "http_views_per_s", "http_base64_views_per_s", "http_json_views_per_s",
                      "http_clients_views_per_s", "ratio", "ratio_base64", "ratio_json", "ratio_per_round",
                      "cold_inprocess_views_per_s", "cold_http_views_per_s", "cold_ratio", "bit_equal"}
 SERVICE_SIZE_KEYS = {"scenario", "robot", "batch", "batches", "rounds", "clients", "url_host", "states", "poses"}
 SELF_TEST_KEYS = {"backend", "renderer", "version", "states", "seconds", "states_per_s", "matches_reference",
-                  "checked_views"}
+                  "checked_views", "seeing_views"}
 
 
 def _positive(*values: float) -> bool:
@@ -52,6 +52,7 @@ def test_self_test_matches_the_reference():
     r = bench.self_test(0.1)
     assert set(r) == SELF_TEST_KEYS
     assert r["matches_reference"] is True and r["checked_views"] == 40 and r["states"] % 200 == 0
+    assert r["seeing_views"] >= 30  # most checked views see an actor (the reference counts pixels there)
     assert "llvmpipe" in r["renderer"] and "Mesa" in r["version"]
 
 
@@ -63,6 +64,7 @@ def test_plan_record_keys_and_the_warm_disk_cache_replays_the_plan():
     assert r["same_plan_from_disk_cache"] is True and r["warm_disk_misses"] == 0
     assert (r["scenario"], r["planner"], r["start"], r["robots"]) == ("split", "sequential", 0, 4)
     assert r["authors_cpp_seconds"] == bench.AUTHORS_SPLIT_SECONDS and r["states_explored"] > 0
+    assert "recorded reference" in r["authors_cpp_seconds_source"] and "issue 4" in r["authors_cpp_seconds_source"]
     assert _positive(r["cold_seconds"], r["warm_disk_seconds"], r["warm_memory_seconds"])
 
 
@@ -80,3 +82,29 @@ def test_service_record_keys_bit_equal_answers_and_a_clean_server_exit():
             assert set(size[kind]) == SERVICE_KIND_KEYS
             assert size[kind]["bit_equal"] is True
     assert {k: r[k] for k in SERVICE_SIZE_KEYS} == r["by_batch"]["8"]  # the first size at the top level
+
+
+def _rounds(monkeypatch, results):
+    from greedy_perspectives.bench import plan as bench_plan_mod
+
+    it = iter(results)
+    monkeypatch.setattr(bench_plan_mod, "_one_round", lambda *a: next(it))
+
+
+def _round(same=True, misses=0, states=100):
+    return {"cold": 2.0, "memory": 0.1, "disk": 0.5, "disk_misses": misses, "states": states, "same": same}
+
+
+def test_plan_exactness_flags_hold_over_every_round_not_just_the_last(monkeypatch):
+    _rounds(monkeypatch, [_round(same=False, misses=3), _round(), _round()])
+    r = bench.bench_plan("split", rounds=3)
+    assert r["same_plan_from_disk_cache"] is False and r["warm_disk_misses"] == 3
+    _rounds(monkeypatch, [_round(), _round(misses=1), _round()])
+    assert bench.bench_plan("split", rounds=3)["warm_disk_misses"] == 1
+    _rounds(monkeypatch, [_round(), _round()])
+    r = bench.bench_plan("split", rounds=2)
+    assert r["same_plan_from_disk_cache"] is True and r["warm_disk_misses"] == 0 and r["cold_seconds"] == 2.0
+    assert "speedup_vs_authors_cold" not in r  # no ratio to a number this run did not measure
+    _rounds(monkeypatch, [_round(states=100), _round(states=101)])
+    with pytest.raises(ValueError, match="different numbers of states"):
+        bench.bench_plan("split", rounds=2)

@@ -14,9 +14,10 @@ benchmark returns a JSON-ready ``dict``; its keys are part of the interface (``b
 from __future__ import annotations
 
 from .common import machine_info
-from .plan import AUTHORS_SPLIT_SECONDS, bench_plan
+from .plan import AUTHORS_SPLIT_SECONDS, AUTHORS_SPLIT_SOURCE, bench_plan
 from .render import bench_render
 from .selftest import self_test
 from .service import bench_service
 
-__all__ = ["AUTHORS_SPLIT_SECONDS", "bench_plan", "bench_render", "bench_service", "machine_info", "self_test"]
+__all__ = ["AUTHORS_SPLIT_SECONDS", "AUTHORS_SPLIT_SOURCE", "bench_plan", "bench_render", "bench_service",
+           "machine_info", "self_test"]

@@ -3,7 +3,12 @@
 Each round plans in a fresh temporary cache folder: cold (new oracle, new GL context, empty
 folder), warm in memory (the same oracle plans again) and warm on disk (a new oracle on the
 folder the cold run filled). The warm-disk plan must equal the cold one bit for bit
-(``same_plan_from_disk_cache``) and render nothing (``warm_disk_misses`` = 0).
+(``same_plan_from_disk_cache``, true only if it did in every round) and render nothing
+(``warm_disk_misses``: the most of any round, so 0 means none in every round).
+
+The authors' C++ time on Split is not measured here: ``authors_cpp_seconds`` is a recorded
+reference, reported with its source (``authors_cpp_seconds_source``), and no ratio is formed
+from it (the benchmarks' ratios are measured in one run).
 """
 
 from __future__ import annotations
@@ -19,10 +24,12 @@ from ..oracle import RewardOracle
 from ..planners import plan
 from .common import Progress
 
-__all__ = ["AUTHORS_SPLIT_SECONDS", "bench_plan"]
+__all__ = ["AUTHORS_SPLIT_SECONDS", "AUTHORS_SPLIT_SOURCE", "bench_plan"]
 
-#: The authors' C++ planner on Split, start configuration 0, on this kind of machine (issue 4), s.
+#: The authors' C++ planner on Split, start configuration 0, s: a recorded reference, not measured.
 AUTHORS_SPLIT_SECONDS = 300.0
+AUTHORS_SPLIT_SOURCE = ("recorded reference (project issue 4: the authors' C++ planner on Split, start 0, "
+                        "about 300 s); not measured by this benchmark")
 
 
 def _one_round(sc: scenario_mod.Scenario, planner: str, start: int, backend: str | None) -> dict:
@@ -49,7 +56,9 @@ def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential",
                backend: str | None = None, progress: Progress = None) -> dict:
     """Median wall times over ``rounds`` to plan ``name`` from start configuration ``start`` with a
     cold oracle cache, a warm on-disk cache and a warm in-memory cache; the counts and the
-    exactness flags are those of the last round."""
+    exactness flags hold over all rounds (``same_plan_from_disk_cache``: every round's warm-disk
+    plan equal to its cold one; ``warm_disk_misses``: the largest of any round). ``ValueError``
+    if the rounds explored different numbers of states (planning is deterministic)."""
     sc = scenario_mod.load(name)
     runs = []
     for r in range(rounds):
@@ -57,15 +66,18 @@ def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential",
             progress(f"plan {name}: round {r + 1}/{rounds}")
         runs.append(_one_round(sc, planner, start, backend))
     cold_s = statistics.median(run["cold"] for run in runs)
-    last = runs[-1]
+    states = {run["states"] for run in runs}
+    if len(states) != 1:
+        raise ValueError(f"plan {name}: rounds explored different numbers of states {sorted(states)}")
     split = name == "split"
     return {
         "scenario": name, "planner": planner, "start": start, "robots": sc.n_robots,
         "cold_seconds": round(cold_s, 3),
         "warm_disk_seconds": round(statistics.median(run["disk"] for run in runs), 3),
         "warm_memory_seconds": round(statistics.median(run["memory"] for run in runs), 3),
-        "states_explored": int(last["states"]),
+        "states_explored": int(states.pop()),
         "authors_cpp_seconds": AUTHORS_SPLIT_SECONDS if split else None,
-        "speedup_vs_authors_cold": round(AUTHORS_SPLIT_SECONDS / cold_s, 1) if split else None,
-        "same_plan_from_disk_cache": last["same"], "warm_disk_misses": int(last["disk_misses"]), "rounds": rounds,
+        "authors_cpp_seconds_source": AUTHORS_SPLIT_SOURCE if split else None,
+        "same_plan_from_disk_cache": all(run["same"] for run in runs),
+        "warm_disk_misses": max(int(run["disk_misses"]) for run in runs), "rounds": rounds,
     }

@@ -1,7 +1,10 @@
 """The ``doctor`` command's render self-test: throughput on random Split states, and exactness.
 
-The first 40 sampled views of one time step are counted by the planning path and by the
-full-frame reference path; ``matches_reference`` is whether they agree exactly. Then batches of
+40 sampled views of one time step are counted by the planning path and by the full-frame
+reference path: the first :data:`SEEING` of the first :data:`CANDIDATES` that the reference sees
+an actor from, then the first ones it sees nothing from. ``matches_reference`` is whether they agree
+exactly and at least :data:`SEEING` of them see an actor (``seeing_views``), so a path that drew
+nothing could not pass. Then batches of
 ``CHUNK`` states (seed 11) are counted for about ``seconds``.
 """
 
@@ -21,8 +24,8 @@ __all__ = ["self_test"]
 
 #: States per timed batch.
 CHUNK = 200
-#: Views compared with the reference path.
-CHECKED = 40
+#: Views compared with the reference path, of which SEEING must see an actor, chosen among CANDIDATES.
+CHECKED, SEEING, CANDIDATES = 40, 30, 300
 
 
 def self_test(seconds: float = 1.0, backend: str | None = None) -> dict:
@@ -37,9 +40,13 @@ def self_test(seconds: float = 1.0, backend: str | None = None) -> dict:
     poses = state_poses(sc.world, sc.motion.headings, st)
     with Renderer(geo, backend=backend) as r:
         t_check = int(ts[0])
-        idx = np.flatnonzero(ts == t_check)[:CHECKED]
-        equal = bool(np.array_equal(r.counts(camera, poses[idx], t_check),
-                                    r.counts(camera, poses[idx], t_check, reference=True)))
+        cand = np.flatnonzero(ts == t_check)[:CANDIDATES]
+        ref = r.counts(camera, poses[cand], t_check, reference=True)
+        sees = ref.sum(axis=1) > 0
+        pick = np.concatenate([np.flatnonzero(sees)[:SEEING], np.flatnonzero(~sees)])[:CHECKED]
+        idx = cand[pick]
+        seeing = int(sees[pick].sum())
+        equal = bool(np.array_equal(r.counts(camera, poses[idx], t_check), ref[pick])) and seeing >= SEEING
         done, t0 = 0, time.perf_counter()
         while time.perf_counter() - t0 < seconds:
             sl = slice(done % len(st), done % len(st) + CHUNK)
@@ -48,4 +55,4 @@ def self_test(seconds: float = 1.0, backend: str | None = None) -> dict:
         elapsed = time.perf_counter() - t0
         return {"backend": r.backend, "renderer": r.info["renderer"], "version": r.info["version"],
                 "states": done, "seconds": round(elapsed, 3), "states_per_s": round(done / elapsed, 1),
-                "matches_reference": equal, "checked_views": int(len(idx))}
+                "matches_reference": equal, "checked_views": int(len(idx)), "seeing_views": seeing}

@@ -53,8 +53,8 @@ def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, as_json: 
 
 
 def _plan_line(res: dict) -> str:
-    extra = (f"; the authors' C++ planner takes about {res['authors_cpp_seconds']:.0f} s: "
-             f"{res['speedup_vs_authors_cold']:.0f}x" if res["authors_cpp_seconds"] else "")
+    extra = (f"; the authors' C++ planner: about {res['authors_cpp_seconds']:.0f} s (a recorded reference, "
+             f"not measured here)" if res["authors_cpp_seconds"] else "")
     return (f"plan {res['scenario']} start {res['start']} ({res['robots']} robots): cold cache "
             f"{res['cold_seconds']:.2f} s, warm disk cache {res['warm_disk_seconds']:.2f} s, warm memory "
             f"{res['warm_memory_seconds']:.2f} s{extra}")
@@ -123,7 +123,7 @@ def bench_all_cmd(output: str) -> None:
         click.echo(f"render {name}: planning path {v['states_per_s']:,.0f} states/s vs naive "
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
-               f"({p['speedup_vs_authors_cold']:.0f}x faster than the authors' ~300 s)")
+               f"(the authors' C++: about {p['authors_cpp_seconds']:.0f} s, a recorded reference, not measured here)")
     for line in _service_lines(res["service"]):
         click.echo(line)
     click.echo(f"wrote {output}")
