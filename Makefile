@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test bench demo reproduce wheel docker
+.PHONY: help install lint test bench demo reproduce wheel docker mutation
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -24,6 +24,10 @@ lint: $(STAMP) ## ruff (style, imports, bugbear) and mypy (types), as configured
 
 test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
 	$(BIN)/python -m pytest
+
+mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards with their fast tests
+	$(BIN)/python -m pip install -q mutmut
+	$(BIN)/mutmut run --max-children 2; $(BIN)/mutmut results
 
 bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json
