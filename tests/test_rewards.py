@@ -187,3 +187,11 @@ def test_mean_and_per_robot_view_reward_under_both_averagings():
     assert per_robot_view_reward(rv, 2) == 2.5 and per_robot_view_reward(rv, 3, "authors-code") == 15.0 / 4 / 3
     with pytest.raises(ValueError, match="averaging must be 'paper' or 'authors-code'"):
         mean_view_reward(rv, "median")
+
+
+def test_coordinate_ascent_sweeps_again_until_no_group_moves():
+    # sweep 1: group 0 stays at 0 (2 > sqrt 3), group 1 moves to 1 (3 > 2); sweep 2: given group 1,
+    # group 0 now moves to 1 (sqrt 5 + sqrt 3 > 3); sweep 3 changes nothing. One sweep would stop at (0, 1).
+    D = np.array([[[4.0, 0.0], [0.0, 3.0]], [[0.0, 0.0], [5.0, 0.0]]])
+    assert best_joint(D, limit=1) == ((1, 1), math.sqrt(5.0) + math.sqrt(3.0)) == best_joint(D)
+    assert best_joint(np.zeros((2, 3, 2)), limit=1) == ((0, 0), 0.0)  # nothing moves: it stops at once
