@@ -10,7 +10,7 @@ import pytest
 
 from greedy_perspectives import scenario as S
 from greedy_perspectives.geometry import SceneGeometry
-from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.oracle import OracleStats, RewardOracle
 from greedy_perspectives.planners.sequential import stationary_flags
 
 CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.05}
@@ -85,3 +85,60 @@ def tiny(tmp_path, make_renderer):
     sc = tiny_scenario(tmp_path)
     with tiny_oracle(sc, make_renderer) as oracle:
         yield sc, oracle
+
+
+def corridor_scenario(tmp_path, starts, horizon=3, eps=0.0):
+    """A 6 x 3 map whose middle row ``y = 1`` is the only free one (a corridor, cells ``x = 0..5``);
+    robots start at ``(x, 1)`` for ``x`` in ``starts``, heading 0; one actor (never rendered: pair
+    it with :class:`TableOracle`)."""
+    hm = np.full((6, 3), 6.0)
+    hm[:, 1] = 0.0
+    np.save(tmp_path / "map.npy", hm)
+    data = {
+        "name": "corridor-test",
+        "world": {"height_map": "map.npy", "grid_size": 1, "flight_altitude": 5, "time_step": 0.3, "horizon": horizon},
+        "motion": {"headings": 8, "max_translation": 1.5, "max_heading_change": 0.7854},
+        "robots": [{"name": f"r{i}", "camera": dict(CAM, tilt=1.2), "start": [x + 0.5, 1.5, 5, 0.0]}
+                   for i, x in enumerate(starts)],
+        "actors": [{"name": "a", "shape": {"type": "box", "width": 1, "length": 1, "height": 2.5},
+                    "trajectory": [[3.5, 1.5, 0.0]] * horizon}],
+        "planner": {"stationary_reward": eps, "inter_robot_constraints": True, "round_robin_iterations": 3},
+        "formation": {"robots_per_actor": 2, "radius": 2.5, "height": 5, "orientations": 8,
+                      "camera": dict(CAM, tilt=1.4)},
+    }
+    return S.from_dict(data, tmp_path / "scenario.yaml")
+
+
+class TableOracle:
+    """A synthetic :class:`~greedy_perspectives.oracle.DensityOracle` for planner tests whose
+    answers are set by hand: robot ``i`` sees density ``table[i][t, x, y]`` px/m^2 on face ``i``
+    (one face per robot, so robots never share coverage) and nothing else, whatever the heading."""
+
+    def __init__(self, tables):
+        self.tables = [np.asarray(tb, dtype=np.float32) for tb in tables]  # each (T, nx, ny)
+        self._stats = OracleStats()
+
+    @property
+    def n_faces(self) -> int:
+        return len(self.tables)
+
+    @property
+    def face_areas(self) -> np.ndarray:
+        return np.ones(len(self.tables))
+
+    @property
+    def face_actor(self) -> np.ndarray:
+        return np.zeros(len(self.tables), dtype=np.int64)
+
+    @property
+    def stats(self) -> OracleStats:
+        return self._stats
+
+    def densities(self, robot, states, inside="blind"):
+        s = np.asarray(states, dtype=np.int64)
+        out = np.zeros((len(s), self.n_faces), dtype=np.float32)
+        out[:, robot] = self.tables[robot][s[:, 3], s[:, 0], s[:, 1]]
+        return out
+
+    def densities_at(self, camera, poses, t, inside="blind"):
+        raise NotImplementedError("TableOracle answers discrete states only")

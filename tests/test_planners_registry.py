@@ -117,7 +117,7 @@ def test_compat_presets_switch_on_one_quirk_each_and_authors_code_all_of_them():
                if name not in ("paper", "authors-code")}
     assert singles == {"authors-stationary": ["stationary"], "authors-camera": ["shared_camera_cache"],
                        "authors-formation": ["formation"], "authors-averaging": ["averaging"],
-                       "authors-inside": ["inside_views"]}
+                       "authors-inside": ["inside_views"], "authors-start-cells": ["start_cells"]}
 
 
 def test_averaging_is_the_authors_only_for_non_formation_runs_with_the_averaging_quirk():

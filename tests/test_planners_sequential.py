@@ -15,6 +15,8 @@ from greedy_perspectives.planners.sequential import stationary_flags
 from greedy_perspectives.rewards import marginal_gain, view_reward
 
 from .planning_world import (
+    TableOracle,
+    corridor_scenario,
     enumerate_trajectories,
     stationary_value,
     tiny,
@@ -26,10 +28,10 @@ from .planning_world import (
 __all__ = ["tiny"]  # the fixture, imported for pytest
 
 
-@pytest.mark.parametrize("constraints", [True, False])
-def test_each_sequential_robot_is_optimal_given_the_robots_before_it(tiny, constraints):
+@pytest.mark.parametrize("constraints,compat", [(True, "paper"), (True, "authors-start-cells"), (False, "paper")])
+def test_each_sequential_robot_is_optimal_given_the_robots_before_it(tiny, constraints, compat):
     sc, oracle = tiny
-    res = plan("sequential" if constraints else "nocol", sc, oracle, 0)
+    res = plan("sequential" if constraints else "nocol", sc, oracle, 0, compat=compat)
     starts = sc.start_states(0)
     T = sc.horizon
     coverage = np.zeros((T, oracle.n_faces))
@@ -38,7 +40,7 @@ def test_each_sequential_robot_is_optimal_given_the_robots_before_it(tiny, const
         if constraints:
             reserved = np.zeros((T,) + sc.world.shape, dtype=bool)
             for j, (x, y, _) in enumerate(starts):
-                if j != i:
+                if j != i and compat == "authors-start-cells":  # the paper forbids no start cell
                     reserved[:, x, y] = True
             for prev in res.robots[:i]:
                 reserved[np.arange(T), prev.states[:, 0], prev.states[:, 1]] = True
@@ -50,6 +52,51 @@ def test_each_sequential_robot_is_optimal_given_the_robots_before_it(tiny, const
         assert chosen == pytest.approx(values.max(), rel=1e-9, abs=1e-6)
         assert any(np.array_equal(tr, rp.states) for tr in trajs)  # feasible
         coverage += rp.densities
+
+
+def corridor_plan(tmp_path, starts, tables, compat, planner="sequential"):
+    sc = corridor_scenario(tmp_path, starts)
+    res = plan(planner, sc, TableOracle(tables), 0, compat=compat)
+    return [r.states[:, 0].tolist() for r in res.robots], res
+
+
+def target(cell, T=3):
+    """A density table ``(T, 6, 3)`` with 1e4 px/m^2 on corridor cell ``(cell, 1)`` at every step."""
+    tb = np.zeros((T, 6, 3))
+    tb[:, cell, 1] = 1e4
+    return tb
+
+
+@pytest.mark.parametrize("planner", ["sequential", "round-robin"])
+def test_paper_rule_lets_a_later_robot_enter_a_start_cell_once_its_robot_left(tmp_path, planner):
+    # robot 0 starts at x = 1 and is drawn to x = 3; robot 1 starts at x = 0 and is drawn to x = 1
+    tables = [target(3), target(1)]
+    xs, res = corridor_plan(tmp_path, (1, 0), tables, "paper", planner)
+    assert xs == [[1, 2, 3], [0, 1, 1]] and res.info["protected_starts"] == []
+    assert res.view_reward.tolist() == [0.0, 100.0, 200.0]
+    # the authors' rule keeps robot 0's start cell from robot 1 at every step: it stays put
+    xs, res = corridor_plan(tmp_path, (1, 0), tables, "authors-start-cells", planner)
+    assert xs == [[1, 2, 3], [0, 0, 0]] and res.info["protected_starts"] == [0, 1]
+    assert res.view_reward.tolist() == [0.0, 0.0, 100.0]
+    _, same = corridor_plan(tmp_path, (1, 0), tables, "authors-code", planner)
+    assert same.view_reward.tolist() == [0.0, 0.0, 100.0] and same.info["protected_starts"] == [0, 1]
+
+
+def test_a_robot_boxed_in_by_earlier_robots_gets_its_start_cell_protected(tmp_path):
+    # robot 2 starts at the corridor's dead end x = 0; robots 0 (x = 1) and 1 (x = 2), planned first,
+    # are drawn to x = 0 and x = 1: at t = 1 robot 2 would have no free cell, so its start is protected
+    tables = [target(0), target(1), np.zeros((3, 6, 3))]
+    xs, res = corridor_plan(tmp_path, (1, 2, 0), tables, "paper")
+    assert res.info["protected_starts"] == [2]
+    assert xs == [[1, 1, 1], [2, 2, 2], [0, 0, 0]]  # robot 0 may not take x = 0, so robot 1 not x = 1
+    assert collisions(res, res_scenario(tmp_path)) == (0, 0, 0)
+    # without constraints nothing is protected and robot 0 and 2 share x = 0
+    xs, res = corridor_plan(tmp_path, (1, 2, 0), tables, "paper", "nocol")
+    assert xs == [[1, 0, 0], [2, 1, 1], [0, 0, 0]] and res.info["protected_starts"] == []
+
+
+def res_scenario(tmp_path):
+    return corridor_scenario(tmp_path, (1, 2, 0))
 
 
 def test_sequential_objective_is_the_sum_of_robot_values(tiny):

@@ -9,8 +9,8 @@ from tests.report_support import record
 
 def test_deviation_text_is_one_numbered_item_per_deviation_computed_from_the_scenarios(split):
     items = deviation_text(ReportData([]), {"split": split})
-    assert len(items) == len(DEVIATIONS) == 6
-    assert [i.split(" ", 1)[0] for i in items] == ["1.", "2.", "3.", "4.", "5.", "6."]
+    assert len(items) == len(DEVIATIONS) == 7
+    assert [i.split(" ", 1)[0] for i in items] == ["1.", "2.", "3.", "4.", "5.", "6.", "7."]
     assert "Split H=15: ×0.9375 (-6.2%)" in items[0]
     assert f"Split {', '.join(f'{r.camera.tilt:g}' for r in split.robots)} (rad" in items[2]
     assert f"From the authors-code formation runs: {NOT_RUN}." in items[1] and f"Measured: {NOT_RUN}." in items[3]
@@ -24,6 +24,15 @@ def test_stationary_item_counts_anti_diagonal_moves_of_the_sequential_runs(split
     paper_mode = run("main", "paper", [[5, 5, 0], [6, 6, 0], [6, 6, 0]])
     item = deviation_text(ReportData([quirk, paper_mode]), {"split": split})[3]
     assert "anti-diagonal moves are 2 of 3 steps (66.7%) in the authors-stationary runs and 0 of 2 (0.0%)" in item
+
+
+def test_start_cells_item_pairs_the_quirk_runs_with_the_paper_runs_of_the_same_starts(split):
+    runs = [record(start=0, per=100.0), record(start=1, per=50.0), record(start=2, per=70.0),
+            record(group="quirks", compat="authors-start-cells", start=0, per=90.0),
+            record(group="quirks", compat="authors-start-cells", start=1, per=50.0)]
+    item = deviation_text(ReportData(runs), {"split": split})[6]
+    assert "Effect on the Sequential planner: Split -6.7% (1 of 2 starts change)" in item  # 140 / 150 - 1
+    assert NOT_RUN in deviation_text(ReportData([]), {"split": split})[6]
 
 
 def test_formation_item_names_the_groups_that_never_rotate(split):

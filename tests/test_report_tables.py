@@ -85,6 +85,7 @@ def test_deviations_row_adds_the_three_single_effects():
     runs = [record(per=100.0, view_reward=[400.0, 400.0, 400.0]),
             record(group="quirks", compat="authors-stationary", per=104.0),
             record(group="quirks", compat="authors-camera", per=90.0),
+            record(group="quirks", compat="authors-start-cells", per=98.0),
             record(compat="authors-code", per=80.0)]
     t = deviations_table(ReportData(runs), {"split": [95.0, 97.0], "large": "not evaluated (RuntimeError)"})
     row = {r[0]: r for r in t.rows}["Split"]
@@ -93,9 +94,10 @@ def test_deviations_row_adds_the_three_single_effects():
     assert row[2] == [f"{h1:.1f} (n=1)", f"Δ {h1 - 100:+.1f} ({100 * (h1 / 100 - 1):+.1f}%)"]
     assert row[3] == ["104.0 (n=1)", "Δ +4.0 (+4.0%)"] and row[4] == ["90.0 (n=1)", "Δ -10.0 (-10.0%)"]
     assert row[5] == ["96.0", "Δ -4.0 (-4.0%)"]  # re-scored, mean of the list
-    s = 100 + (h1 - 100) + 4 - 10
-    assert row[6] == [f"{s:.1f}", f"Δ {s - 100:+.1f} ({100 * (s / 100 - 1):+.1f}%)"]
-    assert row[7] == ["80.0 (n=1)", "Δ -20.0 (-20.0%)"] and row[8] == [NOT_RUN] and row[9] == [NOT_RUN]
+    assert row[6] == ["98.0 (n=1)", "Δ -2.0 (-2.0%)"]
+    s = 100 + (h1 - 100) + 4 - 10 - 2
+    assert row[7] == [f"{s:.1f}", f"Δ {s - 100:+.1f} ({100 * (s / 100 - 1):+.1f}%)"]
+    assert row[8] == ["80.0 (n=1)", "Δ -20.0 (-20.0%)"] and row[9] == [NOT_RUN] and row[10] == [NOT_RUN]
     assert {r[0]: r for r in t.rows}["Large"][5] == ["not evaluated (RuntimeError)"]
 
 
@@ -109,8 +111,9 @@ def test_formation_quirks_and_coverage_and_timing_rows():
     assert fq == ["Split", "50.0", NOT_RUN, ["55.0", "Δ +5.0 (+10.0%)"], ["40.0", "Δ -10.0 (-20.0%)"],
                   f"{P.formation:g} (×{40 / P.formation:.3f})"]
     cov = {r[0]: r for r in coverage_table(data).rows}
-    assert sorted(cov["Split"][1:3]) == ["0 / 0 / 1", "2 / 0 / 1"] and cov["Split"][3:] == [NOT_RUN, "1", NOT_RUN, "—"]
-    assert cov["Large"][1:] == [NOT_RUN, NOT_RUN, NOT_RUN, NOT_RUN, "—", NOT_RUN]
+    assert sorted(cov["Split"][1:3]) == ["0 / 0 / 1", "2 / 0 / 1"]
+    assert cov["Split"][3:] == [NOT_RUN, "1", NOT_RUN, NOT_RUN, "—"]
+    assert cov["Large"][1:] == [NOT_RUN, NOT_RUN, NOT_RUN, NOT_RUN, NOT_RUN, "—", NOT_RUN]
     seq = [r for r in timing_table(data).rows if r[1] == "sequential" and r[3] == "main"][0]
     assert seq == ["Split", "sequential", "paper", "main", "2", "1.00 ± 0.00", "0.50", "0.30", "30", "75.0%"]
 

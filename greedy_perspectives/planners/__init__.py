@@ -11,7 +11,7 @@
 :class:`Compat` preset (:mod:`.compat`): ``"paper"`` (the default) implements the paper;
 ``"authors-code"`` reproduces the authors' code wherever it deviates from the paper
 (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``, ``"authors-formation"``,
-``"authors-averaging"`` and ``"authors-inside"`` switch on one deviation alone, so the
+``"authors-averaging"``, ``"authors-inside"`` and ``"authors-start-cells"`` switch on one deviation alone, so the
 reproduction can measure each one's effect.
 
 Planners use only the :class:`~greedy_perspectives.oracle.DensityOracle` members of the oracle,

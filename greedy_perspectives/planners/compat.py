@@ -2,8 +2,8 @@
 
 ``paper`` (the default) implements the paper; ``authors-code`` reproduces the authors' code
 wherever it deviates from it; ``authors-stationary``, ``authors-camera``, ``authors-formation``,
-``authors-averaging`` and ``authors-inside`` switch on one deviation alone, so the reproduction
-can measure each one's effect.
+``authors-averaging``, ``authors-inside`` and ``authors-start-cells`` switch on one deviation
+alone, so the reproduction can measure each one's effect.
 """
 
 from __future__ import annotations
@@ -22,18 +22,20 @@ class Compat:
     formation: bool = False  # plain sum of the first group's densities, only the first group optimised
     averaging: bool = False  # per-robot mean over H + 1 per-step rows, the last one empty
     inside_views: bool = False  # a camera inside an obstacle sees through the near plane's window
+    start_cells: bool = False  # inter-robot constraint also forbids every other robot's start cell at every step
 
 
 #: Named presets of :class:`Compat`.
 COMPAT_PRESETS = {
     "paper": Compat(),
     "authors-code": Compat(stationary=True, shared_camera_cache=True, formation=True, averaging=True,
-                           inside_views=True),
+                           inside_views=True, start_cells=True),
     "authors-stationary": Compat(stationary=True),
     "authors-camera": Compat(shared_camera_cache=True),
     "authors-formation": Compat(formation=True),
     "authors-averaging": Compat(averaging=True),
     "authors-inside": Compat(inside_views=True),
+    "authors-start-cells": Compat(start_cells=True),
 }
 #: ``paper``: the paper's method. ``authors-code``: the authors' code, quirks included; the others
 #: switch on one quirk alone.

@@ -7,9 +7,21 @@ marginal view reward of its view on top of the densities the robots before it co
 translate (eq. stationary). Its trajectory is then fixed: its densities join the coverage, and
 with inter-robot constraints its cells are reserved at each step.
 
-Inter-robot constraints (REFERENCE.md, "Discrete planning model"): robot ``i`` may not enter a
-cell held at ``t`` by a robot planned before it, nor the start cell of any other robot at any
-step; so a robot not planned yet can always stay where it starts.
+Inter-robot constraints (paper section "Multi-Robot Planning"): robot ``i`` may not enter a cell
+held at ``t`` by a robot planned before it (the states that collide with the fixed trajectories
+are filtered out). The authors' code also forbids the start cell of every other robot at every
+step, so a robot not planned yet can always stay where it starts (REFERENCE.md, "Discrete
+planning model"); that is the compat flag ``start_cells`` (``authors-start-cells``, part of
+``authors-code``).
+
+Under the paper's rule a robot planned early may take a later robot's start cell at ``t >= 1``
+and so leave the later robot with no collision-free trajectory at all (boxed in by obstacles and
+earlier robots). Rule for that case, deterministic: the stuck robot's start cell becomes
+*protected* (forbidden to every other robot at every step, the authors' rule for that one robot)
+and the pass restarts from the first robot in the order; each restart protects one more robot, so
+at worst every start is protected, where staying put is always feasible. ``info["protected_starts"]``
+lists the protected robots (all of them with ``start_cells``). Round robin keeps the same rule
+when re-planning (a robot's current trajectory stays feasible, so re-planning never gets stuck).
 
 Without constraints this is greedy submodular maximisation over a partition matroid: within 1/2
 of the optimum (Fisher et al. 1978). With them there is no such guarantee.
@@ -93,15 +105,18 @@ class _Planner:
         self.nx, self.ny = scenario.world.shape
         self.K = scenario.motion.headings
         self.seconds = {"build": 0.0, "solve": 0.0}
+        n = scenario.n_robots
+        self.protected: set[int] = set(range(n)) if flags.start_cells else set()  # start cells kept free
 
     def reserved_for(self, i: int, others: dict[int, np.ndarray]) -> np.ndarray | None:
-        """``(T, nx, ny) bool`` cells robot ``i`` may not enter: other robots' start cells at every
-        step and the cells of the already planned robots ``others`` (robot -> (T, 3) states)."""
+        """``(T, nx, ny) bool`` cells robot ``i`` may not enter: the start cells of the other
+        :attr:`protected` robots at every step and the cells of the already planned robots
+        ``others`` (robot -> (T, 3) states) at each step."""
         if not self.constraints:
             return None
         res = np.zeros((self.T, self.nx, self.ny), dtype=bool)
         for j, (x, y, _h) in enumerate(self.starts):
-            if j != i:
+            if j != i and j in self.protected:
                 res[:, x, y] = True
         steps = np.arange(self.T)
         for j, traj in others.items():
@@ -116,6 +131,8 @@ class _Planner:
         x0, y0, h0 = (int(v) for v in self.starts[i])
         space = mdp.build(self.sc.world, self.sc.motion, (x0, y0, h0), reserved=reserved)
         self.seconds["build"] += time.perf_counter() - t0
+        if not space.reachable[-1].any():  # no collision-free trajectory of T steps
+            raise _Stuck(i)
         states = space.all_states()  # (n, 4) x, y, h, t; one oracle batch per time step
         dens = self.source(i, states)  # (n, F) float32
         gains = marginal_gain(dens, coverage[states[:, 3]])  # (n,) float64
@@ -144,6 +161,35 @@ class _Planner:
         return RobotPlan(name=robot.name, camera=robot.camera, poses=state_poses(self.sc.world, self.K, traj),
                          densities=dens, states=traj, stationary=stationary_flags(actions, self.authors_stationary),
                          states_explored=int(n_states))
+
+
+class _Stuck(Exception):
+    """Robot ``robot`` has no collision-free trajectory given the robots planned before it."""
+
+    def __init__(self, robot: int):
+        super().__init__(robot)
+        self.robot = robot
+
+
+def _first_pass(p: _Planner, order: list[int]) -> tuple[np.ndarray, dict[int, Any]]:
+    """The sequential pass: ``coverage (T, F)`` and, per robot, ``(solution, densities, states
+    explored)``; a stuck robot gets its start cell protected and the pass restarts (module doc)."""
+    while True:
+        coverage = np.zeros((p.T, p.oracle.n_faces))
+        trajs: dict[int, np.ndarray] = {}
+        out: dict[int, Any] = {}
+        try:
+            for i in order:
+                sol, dens, n_states = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
+                trajs[i] = np.asarray(sol.trajectory)
+                coverage += dens
+                out[i] = (sol, dens, n_states)
+        except _Stuck as stuck:
+            if stuck.robot in p.protected:  # cannot happen: staying put is then always feasible
+                raise RuntimeError(f"robot {stuck.robot} stuck with its start cell protected") from None
+            p.protected.add(stuck.robot)
+            continue
+        return coverage, out
 
 
 def _order(scenario: Scenario, order: Sequence[int] | None) -> list[int]:
@@ -182,19 +228,12 @@ def plan_sequential(scenario: Scenario, oracle: DensityOracle, start: int = 0, c
         constraints = scenario.planner.inter_robot_constraints
     p = _Planner(scenario, oracle, start, bool(constraints), compat)
     order = _order(scenario, order)
-    coverage = np.zeros((p.T, oracle.n_faces))
-    trajs: dict[int, np.ndarray] = {}
-    plans: dict[int, RobotPlan] = {}
-    values = {}
-    for i in order:
-        sol, dens, n_states = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
-        trajs[i] = np.asarray(sol.trajectory)
-        coverage += dens
-        plans[i] = p.robot_plan(i, trajs[i], dens, n_states)
-        values[i] = sol.value
+    _, first = _first_pass(p, order)
+    plans = {i: p.robot_plan(i, np.asarray(sol.trajectory), dens, n) for i, (sol, dens, n) in first.items()}
     name = "sequential" if constraints else "nocol"
     return _result(p, name, start, plans, t_start, stats0,
-                   {"order": order, "constraints": bool(constraints), "robot_values": [values[i] for i in order]})
+                   {"order": order, "constraints": bool(constraints),
+                    "robot_values": [first[i][0].value for i in order], "protected_starts": sorted(p.protected)})
 
 
 def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, rounds: int | None = None,
@@ -217,14 +256,10 @@ def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, 
         raise ValueError(f"rounds must be >= 1, got {rounds}")
     p = _Planner(scenario, oracle, start, bool(constraints), compat)
     order = _order(scenario, order)
-    coverage = np.zeros((p.T, oracle.n_faces))
-    trajs: dict[int, np.ndarray] = {}
-    dens: dict[int, np.ndarray] = {}
-    explored: dict[int, int] = {}
-    for i in order:  # the first pass is the sequential planner
-        sol, d, n = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
-        trajs[i], dens[i], explored[i] = np.asarray(sol.trajectory), d, n
-        coverage += d
+    coverage, first = _first_pass(p, order)  # the first pass is the sequential planner
+    trajs = {i: np.asarray(sol.trajectory) for i, (sol, _, _) in first.items()}
+    dens = {i: d for i, (_, d, _) in first.items()}
+    explored = {i: n for i, (_, _, n) in first.items()}
     objectives = [float(np.sum(view_reward(np.stack([dens[i] for i in order], axis=1))))]
     changes = []
     done = 1
@@ -246,5 +281,6 @@ def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, 
             break
     plans = {i: p.robot_plan(i, trajs[i], dens[i], explored[i]) for i in order}
     return _result(p, "round-robin", start, plans, t_start, stats0,
-                   {"order": order, "constraints": bool(constraints), "rounds": done, "max_rounds": rounds,
+                   {"order": order, "constraints": bool(constraints), "protected_starts": sorted(p.protected),
+                    "rounds": done, "max_rounds": rounds,
                     "robots_changed_per_round": changes, "view_reward_sum_per_round": objectives})

@@ -223,7 +223,7 @@ def _why_differ(p: Parts) -> list[str]:
             + deviation_text(p.data, p.scenarios) + [""]
             + ["Each effect isolated (Sequential, mean per-robot view reward over the starts run; Δ vs paper mode):",
                "", p.tables["deviations"].markdown(), "",
-               "The *sum of the three* adds the three single effects; comparing it with *authors-code (all)* shows "
+               "The *sum of the four* adds the four single effects; comparing it with *authors-code (all)* shows "
                "how much the effects interact.", "",
                "The formation baseline, each of its two deviations alone (per-robot view reward; Δ vs paper mode):",
                "", p.tables["formation_quirks"].markdown(), ""])

@@ -113,9 +113,28 @@ def _inside(data: ReportData, scenarios: Scenarios) -> str:
             (", ".join(inside) if inside else NOT_RUN) + " (table below, column *view from inside obstacles*).")
 
 
+def _start_cells(data: ReportData, scenarios: Scenarios) -> str:
+    eff = []
+    for s in paper.SCENARIOS:  # paired by start: the quirk runs against the paper-mode runs of the same starts
+        base = {r["start"]: r["per_robot_view_reward"] for r in data.main(s, "sequential", "paper")}
+        pairs = [(r["per_robot_view_reward"], base[r["start"]])
+                 for r in data.get("quirks", s, "sequential", "authors-start-cells") if r["start"] in base]
+        if pairs:
+            a, b = sum(p[0] for p in pairs), sum(p[1] for p in pairs)
+            changed = sum(p[0] != p[1] for p in pairs)
+            eff.append(f"{s.capitalize()} {pct(a / b - 1)} ({changed} of {len(pairs)} starts change)")
+    return ("**Start cells reserved at every step.** With inter-robot constraints the authors' code forbids every "
+            "other robot's start cell at every time step; the paper only filters the states that collide with the "
+            "fixed trajectories of the robots planned before. Paper mode applies the paper's rule (a robot left "
+            "with no collision-free trajectory gets its start cell protected, see `planners/sequential.py`); "
+            "compat flag `authors-start-cells` (part of authors-code) restores the authors' rule. Effect on the "
+            "Sequential planner: " + (", ".join(eff) if eff else NOT_RUN) +
+            " (column *start cells reserved at every step*).")
+
+
 #: The numbered paragraphs of "Why our numbers differ", in order.
 DEVIATIONS: tuple[Callable[[ReportData, Scenarios], str], ...] = (
-    _h_plus_1, _formation, _camera_cache, _stationary, _velocities, _inside)
+    _h_plus_1, _formation, _camera_cache, _stationary, _velocities, _inside, _start_cells)
 
 
 def deviation_text(data: ReportData, scenarios: Scenarios) -> list[str]:

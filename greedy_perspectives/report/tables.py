@@ -234,22 +234,24 @@ def _deviation_row(data: ReportData, s: str, rescored: list[float] | str | None)
     h1, _, nh = mean_std(h1_per_robot(r) for r in base_runs)
     st, _, ns = mean_std(data.values("quirks", s, "sequential", "authors-stationary"))
     cam, _, nc = mean_std(data.values("quirks", s, "sequential", "authors-camera"))
+    sc_, _, nsc = mean_std(data.values("quirks", s, "sequential", "authors-start-cells"))
     if isinstance(rescored, list) and rescored:
         rcam = _delta(mean_std(rescored)[0], None if base is None else base)
     else:
         rcam = [NOT_RUN if rescored is None else str(rescored)]
     allq, _, na = mean_std(data.values("main", s, "sequential", "authors-code"))
     vals = {"h1": None if nh == 0 else h1, "st": None if ns == 0 else st, "cam": None if nc == 0 else cam,
-            "all": None if na == 0 else allq}
-    h1v, stv, camv = vals["h1"], vals["st"], vals["cam"]
-    if base is not None and h1v is not None and stv is not None and camv is not None:
-        sum_cell = _delta(base + sum(v - base for v in (h1v, stv, camv)), base)
+            "start": None if nsc == 0 else sc_, "all": None if na == 0 else allq}
+    singles = [vals[k] for k in ("h1", "st", "cam", "start")]
+    if base is not None and all(v is not None for v in singles):
+        sum_cell = _delta(base + sum(v - base for v in singles if v is not None), base)
     else:
         sum_cell = [NOT_RUN]
     fp, fa = data.formation(s, "paper"), data.formation(s, "authors-code")
     return [s.capitalize(), [NOT_RUN] if base is None else [f"{base:.1f}" + starts_note(nb)],
             _delta(vals["h1"], base, nh), _delta(vals["st"], base, ns), _delta(vals["cam"], base, nc),
-            rcam, sum_cell, _delta(vals["all"], base, na), [NOT_RUN] if fp is None else [f"{fp:.1f}"], _delta(fa, fp)]
+            rcam, _delta(vals["start"], base, nsc), sum_cell, _delta(vals["all"], base, na),
+            [NOT_RUN] if fp is None else [f"{fp:.1f}"], _delta(fa, fp)]
 
 
 def deviations_table(data: ReportData, rescored: dict[str, list[float] | str] | None = None) -> Table:
@@ -263,7 +265,8 @@ def deviations_table(data: ReportData, rescored: dict[str, list[float] | str] | 
                  "Sequential planner (Δ vs paper mode), all of them together (authors-code), and the formation "
                  "baseline as the authors coded it vs the paper's.",
                  ["Test", "Sequential, paper mode", "H+1 averaging (recomputed)", "stationary dx+dy==0",
-                  "state-keyed camera cache (as reported)", "same plans, own cameras", "sum of the three",
+                  "state-keyed camera cache (as reported)", "same plans, own cameras",
+                  "start cells reserved at every step", "sum of the four",
                   "authors-code (all)", "Formation, paper",
                   "Formation, authors"], rows)
 
@@ -359,7 +362,7 @@ def _coverage_row(data: ReportData, s: str) -> list[Any]:
     for mode in MODES:
         a, b, c = n("main", "sequential", mode), n("main", "nocol", mode), n("main", "formation", mode)
         row.append(NOT_RUN if a + b + c == 0 else f"{a} / {b} / {c}")
-    for q in ("authors-stationary", "authors-camera"):
+    for q in ("authors-stationary", "authors-camera", "authors-start-cells"):
         k = n("quirks", "sequential", q)
         row.append(NOT_RUN if k == 0 else str(k))
     if s in ("split", "corridor"):
@@ -380,5 +383,5 @@ def coverage_table(data: ReportData) -> Table:
     rows = [_coverage_row(data, s) for s in paper.SCENARIOS]
     return Table("coverage", "Runs found per scenario (Sequential / Seq. w/o / Formation runs; quirk, round-robin "
                  "and scaling runs).",
-                 ["Test", "paper mode", "authors-code mode", "authors-stationary", "authors-camera", "round robin",
-                  "scaling"], rows)
+                 ["Test", "paper mode", "authors-code mode", "authors-stationary", "authors-camera",
+                  "authors-start-cells", "round robin", "scaling"], rows)

@@ -65,16 +65,17 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
     - ``main``: sequential and sequential without inter-robot constraints on all 10 starts, and the
       formation, each in ``paper`` mode (our headline) and ``authors-code`` mode (their numbers);
     - ``quirks``: the sequential planner with one of the authors' deviations switched on alone
-      (stationary rule, state-keyed camera cache), and the formation with one of its two (the
-      first-group plain-sum criterion, the renderer's view from inside an obstacle), to measure
-      each one's effect;
+      (stationary rule, state-keyed camera cache, start cells reserved at every step), and the
+      formation with one of its two (the first-group plain-sum criterion, the renderer's view from
+      inside an obstacle), to measure each one's effect;
     - ``round-robin``: 5 rounds on Split and Corridor (an extra row);
     - ``scaling``: Large with its first 1..18 robots, sequential, every run with a fresh in-memory
       cache so its time includes its rendering (paper Fig. "scale").
     """
     names = [n for n in PAPER_SCENARIOS if only is None or n in only]
     tasks = make_tasks(names, ["sequential", "nocol", "formation"], starts, ("paper", "authors-code"), "main")
-    tasks += make_tasks(names, ["sequential"], starts, ("authors-stationary", "authors-camera"), "quirks")
+    tasks += make_tasks(names, ["sequential"], starts, ("authors-stationary", "authors-camera", "authors-start-cells"),
+                        "quirks")
     tasks += make_tasks(names, ["formation"], starts, ("authors-formation", "authors-inside"), "quirks")
     tasks += make_tasks([n for n in ("split", "corridor") if n in names], ["round-robin"], starts, ("paper",),
                         "round-robin")
