@@ -16,7 +16,7 @@ from greedy_perspectives.cli import cli
 
 COMMANDS = ([], ["scenario"], ["scenario", "show"], ["scenario", "validate"], ["doctor"], ["render"], ["plan"],
             ["sweep"], ["reproduce"], ["serve"], ["bench"], ["bench", "render"], ["bench", "plan"],
-            ["bench", "service"], ["bench", "all"])
+            ["bench", "service"], ["bench", "all"], ["study"], ["study", "exact"])
 
 
 def run(*args):
@@ -35,7 +35,7 @@ def test_help_everywhere(args):
 
 
 def test_help_shows_the_registry_planners_and_the_default_port():
-    assert "[sequential|nocol|round-robin|formation]" in run("plan", "--help").output
+    assert "[sequential|nocol|round-robin|formation|exact]" in run("plan", "--help").output
     assert "[default: 8765; 0<=x<=65535]" in run("serve", "--help").output
 
 

@@ -5,7 +5,8 @@
 - :mod:`.view`: ``doctor``, ``render``;
 - :mod:`.runs`: ``plan``, ``sweep``, ``reproduce``;
 - :mod:`.serve`: ``serve``;
-- :mod:`.bench`: ``bench render|plan|service|all``.
+- :mod:`.bench`: ``bench render|plan|service|all``;
+- :mod:`.study`: ``study exact`` (the exact optimum against the greedy planners).
 """
 
 from __future__ import annotations

@@ -19,6 +19,7 @@ from .common import Group, Options, install_logging
 from .runs import plan_cmd, reproduce_cmd, sweep_cmd
 from .scenario import scenario
 from .serve import serve_cmd
+from .study import study
 from .view import doctor_cmd, render
 
 __all__ = ["cli", "main"]
@@ -40,7 +41,7 @@ def cli(ctx: click.Context, gl: str | None, cache_dir: str | None, verbose: int,
     ctx.call_on_close(install_logging(verbose, quiet))
 
 
-for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench):
+for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench, study):
     cli.add_command(_command)
 
 

@@ -1,0 +1,126 @@
+"""The optimality-gap study: greedy planners against the exact joint optimum on small instances.
+
+:func:`random_instance` makes instance ``index`` of a study with seed ``seed`` (a pure function
+of both: the same pair gives the same scenario, bit for bit): an 8 x 8 map of 1 m cells with
+random obstacles (each cell with probability 0.15: 6 m, which blocks the 5 m flight altitude, or
+3 m, which only occludes), 1 or 2 box actors (1 x 1 x 2.5 m) walking straight at 0.3-0.6 m per step
+from random open cells (they may walk through obstacles: the study is about planning, not
+actors), 2 robots on distinct open cells with random headings (cameras as the
+paper's: tilts 1.2 and 1.4 rad, render scale 0.1), horizon 4, 5 or 6, stationary reward 100 (the
+paper's), inter-robot constraints on.
+
+:func:`exact_study` plans every instance with ``sequential``, ``round-robin``, ``nocol`` and
+``exact`` (with and without constraints) through a real in-memory :class:`RewardOracle` and
+records each planner's objective (view reward plus stationary reward, what every planner
+maximises) and its ratio to the optimum of the same problem: sequential and round robin against
+the constrained optimum, ``nocol`` against the unconstrained one (the 1/2 guarantee's setting).
+A ratio counts as optimal when it is >= 1 - 1e-9.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import scenario as S
+from ..oracle import RewardOracle
+from ..planners import PlanResult, plan
+
+__all__ = ["random_instance", "exact_study", "StudyResult", "COMPARISONS", "OPTIMAL_TOL"]
+
+#: (planner, its options, the exact run it is compared with) in table order.
+COMPARISONS = (("sequential", "exact"), ("round-robin", "exact"), ("nocol", "exact-nocol"))
+OPTIMAL_TOL = 1e-9  # a ratio >= 1 - OPTIMAL_TOL counts as optimal
+_CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.1}
+_N = 8  # map side, cells
+
+
+def random_instance(seed: int, index: int, folder: str | Path) -> S.Scenario:
+    """Instance ``index`` of the study with ``seed`` (module doc); its map file goes to ``folder``."""
+    rng = np.random.default_rng([seed, index])
+    T = int(rng.integers(4, 7))
+    hm = np.where(rng.random((_N, _N)) < 0.15, rng.choice([3.0, 6.0], size=(_N, _N)), 0.0)
+    open_cells = np.argwhere(hm == 0.0)  # robots and actors start on open ground
+    path = Path(folder) / f"instance{index}"
+    path.mkdir(parents=True, exist_ok=True)
+    np.save(path / "map.npy", hm)
+    cells = open_cells[rng.choice(len(open_cells), size=4, replace=False)]  # 2 robots, up to 2 actors
+    actors = []
+    for a in range(int(rng.integers(1, 3))):
+        x0, y0 = cells[2 + a] + 0.5
+        yaw = float(rng.uniform(-np.pi, np.pi))
+        speed = float(rng.uniform(0.3, 0.6))
+        d = speed * np.array([-np.sin(yaw), np.cos(yaw)])  # yaw 0 looks along +y
+        traj = [[float(np.clip(x0 + d[0] * t, 0.5, _N - 0.5)), float(np.clip(y0 + d[1] * t, 0.5, _N - 0.5)), yaw]
+                for t in range(T)]
+        actors.append({"name": f"actor{a}", "shape": {"type": "box", "width": 1, "length": 1, "height": 2.5},
+                       "trajectory": traj})
+    robots = [{"name": f"robot{i}", "camera": dict(_CAM, tilt=1.2 if i == 0 else 1.4),
+               "start": [float(cells[i][0]) + 0.5, float(cells[i][1]) + 0.5, 5.0,
+                         float(rng.integers(0, 8)) * np.pi / 4]} for i in range(2)]
+    data = {"name": f"exact-study-{seed}-{index}",
+            "world": {"height_map": "map.npy", "grid_size": 1, "flight_altitude": 5, "time_step": 0.3, "horizon": T},
+            "motion": {"headings": 8, "max_translation": 1.5, "max_heading_change": 0.7854},
+            "robots": robots, "actors": actors,
+            "planner": {"stationary_reward": 100, "inter_robot_constraints": True, "round_robin_iterations": 5}}
+    return S.from_dict(data, path / "scenario.yaml")
+
+
+@dataclass
+class StudyResult:
+    """Per instance: its description and each run's objective; ``worst``: the instance where
+    sequential is furthest below the constrained optimum, with both plans (for the figure)."""
+
+    instances: list[dict[str, Any]] = field(default_factory=list)
+    worst: tuple[S.Scenario, PlanResult, PlanResult] | None = None
+
+    def ratios(self, planner: str, reference: str) -> np.ndarray:
+        """``(n,) float64``: ``planner``'s objective over ``reference``'s, per instance."""
+        return np.array([r["objective"][planner] / r["objective"][reference] for r in self.instances])
+
+    def summary(self) -> list[dict[str, Any]]:
+        """One row per :data:`COMPARISONS`: mean, min, fraction optimal, instances."""
+        rows = []
+        for planner, ref in COMPARISONS:
+            q = self.ratios(planner, ref)
+            rows.append({"planner": planner, "reference": ref, "instances": len(q), "mean": float(q.mean()),
+                         "min": float(q.min()), "optimal": float((q >= 1 - OPTIMAL_TOL).mean())})
+        return rows
+
+
+def _plan_instance(sc: S.Scenario) -> dict[str, PlanResult]:
+    with RewardOracle(sc, cache_dir=False, quiet=True) as oracle:
+        return {"sequential": plan("sequential", sc, oracle), "round-robin": plan("round-robin", sc, oracle),
+                "nocol": plan("nocol", sc, oracle), "exact": plan("exact", sc, oracle, constraints=True),
+                "exact-nocol": plan("exact", sc, oracle, constraints=False)}
+
+
+def exact_study(instances: int = 100, seed: int = 0,
+                progress: Callable[[int, int, dict[str, Any]], None] | None = None) -> StudyResult:
+    """Plan ``instances`` random instances (module doc) with every planner; ``progress(i, n, row)``
+    after each."""
+    if instances < 1:
+        raise ValueError(f"instances must be >= 1, got {instances}")
+    out = StudyResult()
+    worst = np.inf
+    with tempfile.TemporaryDirectory(prefix="exact-study-") as folder:
+        for i in range(instances):
+            sc = random_instance(seed, i, folder)
+            res = _plan_instance(sc)
+            row = {"index": i, "horizon": sc.horizon, "actors": len(sc.actors),
+                   "obstacles": int((sc.world.height_map > 0).sum()),
+                   "objective": {k: r.objective for k, r in res.items()},
+                   "joint_states": res["exact"].info["joint_states"],
+                   "exact_seconds": res["exact"].timings["total"]}
+            out.instances.append(row)
+            q = res["sequential"].objective / res["exact"].objective
+            if q < worst:
+                worst, out.worst = q, (sc, res["sequential"], res["exact"])
+            if progress is not None:
+                progress(i, instances, row)
+    return out
