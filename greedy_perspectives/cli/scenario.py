@@ -1,7 +1,9 @@
 """``scenario show`` and ``scenario validate``: read scenario files and print what they hold.
 
 The text of ``show`` is :func:`greedy_perspectives.scenario.describe.describe`; ``validate``
-prints ``ok: ...`` per valid file and ``error: ...`` per invalid one, and exits 2 if any is invalid.
+prints ``ok: ...`` per valid file and ``error: ...`` per invalid one, and exits 2 if any is invalid;
+for a valid file it also prints (stderr) one ``warning: ...`` line per actor overlapping an obstacle
+cell (:func:`greedy_perspectives.scenario.checks.actor_overlaps`), which does not fail it.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import click
 
 from .. import scenario as scenario_mod
 from ..errors import GreedyPerspectivesError
+from ..scenario.checks import actor_overlaps
 from ..scenario.describe import describe, text_map
 from .common import Group
 
@@ -50,5 +53,7 @@ def scenario_validate(paths: tuple[str, ...]) -> None:
             failed += 1
             continue
         click.echo(_validated(sc))
+        for o in actor_overlaps(sc):
+            click.echo(f"warning: {sc.path}: {o.message()}", err=True)
     if failed:
         sys.exit(2)
