@@ -9,6 +9,7 @@ import shutil
 import statistics
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from greedy_perspectives import paper
@@ -231,8 +232,10 @@ def test_claims_that_do_not_hold_are_listed_plainly(report):
 def test_deviation_table_recomputes_h_plus_1_averaging_from_view_reward_lists(report, results):
     cells = row(section(report[1], "## Why our numbers differ"), "Split")
     base = runs(results, group="main", planner="sequential", compat="paper")
-    b = statistics.fmean(r["per_robot_view_reward"] for r in base)
-    h1 = statistics.fmean(sum(r["view_reward"]) / (len(r["view_reward"]) + 1) / r["robots_counted"] for r in base)
+    b = float(np.mean([r["per_robot_view_reward"] for r in base]))
+    # numpy's summation order, as the report's: Split's H+1 ratio is exactly 15/16 (-6.25%), so a
+    # different float rounding of the same sums can flip the printed -6.2% / -6.3%
+    h1 = float(np.mean([np.sum(r["view_reward"]) / (len(r["view_reward"]) + 1) / r["robots_counted"] for r in base]))
     assert cells[1] == f"{b:.1f} (n=2)"
     assert cells[2].split("<br>") == [f"{h1:.1f} (n=2)", f"Δ {h1 - b:+.1f} ({100 * (h1 / b - 1):+.1f}%)"]
     st = statistics.fmean(r["per_robot_view_reward"] for r in runs(results, compat="authors-stationary"))
