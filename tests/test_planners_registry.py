@@ -67,7 +67,7 @@ def test_same_inputs_give_identical_plans(tiny):
 
 
 def test_registry_names_in_order_and_the_cli_choices():
-    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation"]
+    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation", "exact"]
     assert all(callable(fn) for fn in PLANNERS.values())
 
 
@@ -117,7 +117,7 @@ def test_compat_presets_switch_on_one_quirk_each_and_authors_code_all_of_them():
                if name not in ("paper", "authors-code")}
     assert singles == {"authors-stationary": ["stationary"], "authors-camera": ["shared_camera_cache"],
                        "authors-formation": ["formation"], "authors-averaging": ["averaging"],
-                       "authors-inside": ["inside_views"]}
+                       "authors-inside": ["inside_views"], "authors-start-cells": ["start_cells"]}
 
 
 def test_averaging_is_the_authors_only_for_non_formation_runs_with_the_averaging_quirk():
