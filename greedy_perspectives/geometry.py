@@ -21,7 +21,7 @@ import numpy as np
 
 from .scenario import Actor, Box, Cylinder, Scenario, World
 
-__all__ = ["ActorMesh", "SceneGeometry", "actor_mesh", "map_cells"]
+__all__ = ["ActorMesh", "SceneGeometry", "actor_mesh", "map_cells", "place_actors"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,6 +116,29 @@ def _pose_transform(traj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rot, trans
 
 
+def _placed(mesh: ActorMesh, traj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``mesh`` at the poses ``traj (T, 3)`` ``x, y, theta``: triangles ``(T, n_tri, 3, 3)`` and
+    bounding-box corners ``(T, 8, 3)``, float64 world coordinates (one computation for every use)."""
+    rot, trans = _pose_transform(traj)
+    # rotate every corner of every triangle, then translate
+    tris = np.einsum("tij,nkj->tnki", rot, mesh.vertices) + trans[:, None, None, :]
+    corners = np.einsum("tij,kj->tki", rot, mesh.corners) + trans[:, None, :]
+    return tris, corners
+
+
+def place_actors(actors: tuple[Actor, ...] | list[Actor], poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The actors drawn at explicit poses ``poses (n_actors, 3)`` float64 ``x, y, theta`` (m, m,
+    rad) instead of a step of their trajectories: ``(triangles (n_tri, 3, 3) float32, corners
+    (n_actors, 8, 3) float64)``, laid out as one step of :attr:`SceneGeometry.actor_triangles` /
+    :attr:`SceneGeometry.actor_corners` (poses equal to step ``t``'s give those rows bit for bit)."""
+    tris, corners = [], []
+    for actor, pose in zip(actors, np.asarray(poses, dtype=np.float64)):
+        t3, c3 = _placed(actor_mesh(actor.shape), pose[None, :])
+        tris.append(t3)
+        corners.append(c3)
+    return np.concatenate(tris, axis=1)[0].astype(np.float32), np.stack(corners, axis=1)[0]
+
+
 @dataclass(frozen=True, eq=False)
 class SceneGeometry:
     """Everything the renderer draws, for every time step; faces are numbered across all actors."""
@@ -154,10 +177,9 @@ class SceneGeometry:
         offset = 0
         for a_index, actor in enumerate(actors):
             mesh = actor_mesh(actor.shape)
-            rot, trans = _pose_transform(actor.trajectory)
-            # (T, n_tri, 3, 3): rotate every corner of every triangle, then translate
-            tris.append(np.einsum("tij,nkj->tnki", rot, mesh.vertices) + trans[:, None, None, :])
-            corners.append(np.einsum("tij,kj->tki", rot, mesh.corners) + trans[:, None, :])
+            a_tris, a_corners = _placed(mesh, actor.trajectory)  # (T, n_tri, 3, 3), (T, 8, 3)
+            tris.append(a_tris)
+            corners.append(a_corners)
             tri_face.append(mesh.face_of_triangle + offset)
             areas.append(mesh.face_areas)
             face_actor.append(np.full(mesh.n_faces, a_index, dtype=np.int64))

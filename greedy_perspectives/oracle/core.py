@@ -18,6 +18,15 @@ cameras (the shipped tilts 1.2 and 1.4) never do (the authors' cache, keyed by s
 shares them). Each distinct state or pose is rendered once per camera; within a query, misses are
 rendered in one batch per time step. Answers never depend on the order of queries.
 
+Actors at explicit poses (``actors=``, ``(n_actors, 3)`` ``x, y, theta`` for the step, checked by
+:func:`~greedy_perspectives.scenario.check_actor_poses`; a predicted step of a receding-horizon
+planner): the answer depends on the poses drawn, not on the step, so the actor part of the key is
+the poses themselves. Poses equal (bit for bit) to a stored step ``s`` of the trajectories are
+answered from step ``s``'s entries (memory and disk, as ``t = s``); any other pose set gets its own
+in-memory table keyed by camera key + the poses' float64 bytes (a repeated prediction hits; a
+different one can never return another's answer). Those tables are not written to disk and at
+most :data:`POSED_TABLES` are kept (least recently used dropped; dropped answers are recomputed).
+
 Warnings (a damaged cache file, a cache folder that cannot be written) go to the
 ``greedy_perspectives.oracle`` logger; ``quiet=True`` silences them.
 """
@@ -29,17 +38,18 @@ import json
 import logging
 import os
 import time
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..camera import state_poses
-from ..geometry import SceneGeometry
+from ..geometry import SceneGeometry, place_actors
 from ..render.programs import shader_digest
 from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
-from ..scenario import Camera, Scenario, check_poses, check_states
+from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
 
@@ -50,6 +60,9 @@ log = logging.getLogger("greedy_perspectives.oracle")
 CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
 # Bump when the renderer's output changes without a shader change (part of the cache key).
 RENDERER_VERSION = "2"
+#: In-memory tables of explicit actor poses kept per oracle (each is one predicted step; a
+#: 15-step run with an 8-step window needs about 120; least recently used beyond are dropped).
+POSED_TABLES = 4096
 
 
 def default_cache_dir() -> Path:
@@ -70,6 +83,15 @@ class _StateTable:
         self.known = np.zeros(shape, dtype=bool)  # (T, nx, ny, K)
         self.poses: dict[bytes, np.ndarray] = {}  # (t, x, y, z, yaw) float64 bytes -> (F,) float32
         self.seen: set[str] = set()  # chunk files already loaded (or written) by this process
+
+
+class _PosedTable:
+    """Memo of one camera's answers with the actors at one explicit pose set (memory only)."""
+
+    def __init__(self, shape: tuple[int, int, int], n_faces: int):
+        self.index = np.full(shape, -1, dtype=np.int64)  # (nx, ny, K) row in values, -1 unknown
+        self.values = np.zeros((0, n_faces), dtype=np.float32)  # (n, F)
+        self.poses: dict[bytes, np.ndarray] = {}  # (x, y, z, yaw) float64 bytes -> (F,) float32
 
 
 def _pose_key(t: int, pose: np.ndarray) -> bytes:
@@ -111,6 +133,8 @@ class RewardOracle:
         self._store = None if self.cache_dir is None else ChunkStore(
             self.cache_dir, self.n_faces, quiet=quiet, on_corrupt=lambda path: self.stats.corrupt_chunks.append(path))
         self._tables: dict[str, _StateTable] = {}
+        self._posed: OrderedDict[tuple[str, bytes], _PosedTable] = OrderedDict()
+        self._stored_actors = np.stack([a.trajectory for a in scenario.actors], axis=1)  # (T, A, 3)
         self._shader_digest = shader_digest()
         nx, ny = scenario.world.shape
         self._shape = (scenario.horizon, nx, ny, scenario.motion.headings)  # (T, nx, ny, K)
@@ -167,13 +191,23 @@ class RewardOracle:
 
     # -- queries --------------------------------------------------------------------------------
 
-    def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind") -> np.ndarray:
+    def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind",
+                  actors: ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera from discrete states ``(n, 4)``
         = ``x, y, heading, t`` (the pose is the cell centre at the flight altitude). ``inside``:
-        what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``ValueError`` (from
-        :func:`~greedy_perspectives.scenario.check_states`) for a bad shape, dtype or range."""
+        what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``actors``: draw the
+        actors at these poses ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad) for every row instead of
+        at step ``t`` of their trajectories (``t`` is then only range-checked). ``ValueError``
+        (from :func:`~greedy_perspectives.scenario.check_states` / ``check_actor_poses``) for a bad
+        shape, dtype or range."""
         camera = self.camera_of(robot)
         states = check_states(self.scenario, states)
+        if actors is not None:
+            poses = check_actor_poses(self.scenario, actors)
+            step = self._stored_step(poses)
+            if step is None:
+                return self._posed_densities(camera, states, poses, inside)
+            states = np.concatenate([states[:, :3], np.full((len(states), 1), step, dtype=states.dtype)], axis=1)
         table = self._table(camera, inside)
         x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
         known = table.known[t, x, y, h]
@@ -193,13 +227,21 @@ class RewardOracle:
                 self._persist(table, "states", full.astype(np.int32), values)
         return table.values[t, x, y, h]
 
-    def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind") -> np.ndarray:
+    def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind",
+                     actors: ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index or a Camera) from
         continuous poses ``(n, 4)`` = ``x, y, z, yaw`` (m, m, m, rad) at time step ``t``.
-        ``inside``: what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). Any finite
-        pose is answered (``check_poses(..., box=False)``); ``ValueError`` for bad input."""
+        ``inside``: what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``actors``:
+        as for :meth:`densities` (``t`` is then only range-checked). Any finite pose is answered
+        (``check_poses(..., box=False)``); ``ValueError`` for bad input."""
         cam = self.camera_of(camera)
         poses = check_poses(self.scenario, poses, t, box=False)
+        if actors is not None:
+            placed = check_actor_poses(self.scenario, actors)
+            step = self._stored_step(placed)
+            if step is None:
+                return self._posed_densities_at(cam, poses, placed, inside)
+            t = step
         table = self._table(cam, inside)
         keys = [_pose_key(int(t), p) for p in poses]
         missing = [i for i, k in enumerate(keys) if k not in table.poses]
@@ -220,6 +262,61 @@ class RewardOracle:
         for i, k in enumerate(keys):
             out[i] = table.poses[k]
         return out
+
+    # -- actors at explicit poses ---------------------------------------------------------------
+
+    def _stored_step(self, actors: np.ndarray) -> int | None:
+        """The first step whose stored actor poses equal ``actors (A, 3)`` exactly, else None."""
+        same = np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
+        return int(same[0]) if len(same) else None
+
+    def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str) -> _PosedTable:
+        key = (self.camera_key(camera, inside), actors.tobytes())
+        table = self._posed.get(key)
+        if table is None:
+            table = self._posed[key] = _PosedTable(self._shape[1:], self.n_faces)
+            while len(self._posed) > POSED_TABLES:
+                self._posed.popitem(last=False)
+        else:
+            self._posed.move_to_end(key)
+        return table
+
+    def _render_posed(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
+        t0 = time.perf_counter()
+        tris, corners = place_actors(self.scenario.actors, actors)
+        counts = self.renderer.counts_posed(camera, poses, tris, corners, inside=inside)
+        self.stats.render_seconds += time.perf_counter() - t0
+        self.stats.render_calls += 1
+        return (counts * camera.count_scale / self.face_areas).astype(np.float32)
+
+    def _posed_densities(self, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
+        """:meth:`densities` for actors at poses that are no stored step (states already checked)."""
+        table = self._posed_table(camera, actors, inside)
+        x, y, h = states[:, 0], states[:, 1], states[:, 2]
+        known = table.index[x, y, h] >= 0
+        n_missing = int((~known).sum())
+        self.stats.hits += len(states) - n_missing
+        self.stats.misses += n_missing
+        if n_missing:
+            sel = np.unique(states[~known][:, :3], axis=0)
+            values = self._render_posed(camera, state_poses(self.scenario.world, self._shape[3], sel), actors, inside)
+            table.index[sel[:, 0], sel[:, 1], sel[:, 2]] = len(table.values) + np.arange(len(sel))
+            table.values = np.concatenate([table.values, values])
+        return table.values[table.index[x, y, h]]
+
+    def _posed_densities_at(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
+        """:meth:`densities_at` for actors at poses that are no stored step (poses already checked)."""
+        table = self._posed_table(camera, actors, inside)
+        keys = [p.tobytes() for p in poses]
+        missing = list(dict.fromkeys(k for k in keys if k not in table.poses))
+        n_hits = sum(k in table.poses for k in keys)
+        self.stats.hits += n_hits
+        self.stats.misses += len(keys) - n_hits
+        if missing:
+            first = {k: i for i, k in reversed(list(enumerate(keys)))}
+            values = self._render_posed(camera, poses[[first[k] for k in missing]], actors, inside)
+            table.poses.update(zip(missing, values))
+        return np.stack([table.poses[k] for k in keys]) if keys else np.zeros((0, self.n_faces), np.float32)
 
     def image(self, camera: int | Camera, pose: ArrayLike, t: int, size: tuple[int, int] | None = None,
               inside: str = "blind") -> np.ndarray:
@@ -333,6 +430,8 @@ class RewardOracle:
                     table.seen = {n for n in table.seen if not n.startswith("poses-")}
             else:
                 self._tables.pop(key, None)
+            for k in [k for k in self._posed if k[0] == key]:
+                del self._posed[k]
 
     # -- lifetime -------------------------------------------------------------------------------
 

@@ -21,6 +21,7 @@ Two paths give identical counts (``tests/test_renderer.py`` checks it on every p
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import moderngl
 import numpy as np
@@ -313,6 +314,40 @@ class Renderer:
             else:
                 out[rows] = self._counts_fast(camera, mvp[part], poses[rows], t)
         return out
+
+    @_current
+    def counts_posed(self, camera: Camera, poses: np.ndarray, actor_triangles: np.ndarray,
+                     actor_corners: np.ndarray, inside: str = "blind") -> np.ndarray:
+        """:meth:`counts` with the actors drawn at other places than their stored trajectory:
+        ``actor_triangles (n_tri, 3, 3) float32`` and ``actor_corners (n_actors, 8, 3) float64``
+        laid out as one step of the geometry (:func:`~greedy_perspectives.geometry.place_actors`).
+        Same paths, culling and answer as :meth:`counts` at a step whose actors stand there.
+
+        It draws from a one-step actor buffer of its own and gives :meth:`counts` a one-step view
+        of the actors for the call (restored afterwards), so nothing of the per-step path changes.
+        """
+        tris = np.ascontiguousarray(actor_triangles, dtype="f4")
+        corners = np.asarray(actor_corners, dtype=np.float64)
+        geo = self.geometry
+        if tris.shape != geo.actor_triangles.shape[1:] or corners.shape != geo.actor_corners.shape[1:]:
+            raise ValueError(f"actor_triangles must be {geo.actor_triangles.shape[1:]} and actor_corners "
+                             f"{geo.actor_corners.shape[1:]}; got {tris.shape} and {corners.shape}")
+        if getattr(self, "_posed_vao", None) is None:
+            self._posed_pos = self._keep(self.ctx.buffer(reserve=tris.nbytes))
+            ids = self._keep(self.ctx.buffer(np.repeat(geo.triangle_face + 1, 3).astype("u4").tobytes()))
+            self._posed_vao = self._keep(self.ctx.vertex_array(
+                self.actor_prog, [(self._posed_pos, "3f", "in_pos"), (ids, "u", "in_id")]))
+        self._posed_pos.write(tris.tobytes())
+        xy = corners[None, :, :, :2]
+        centres = xy.mean(axis=2)  # (1, A, 2), as in _setup
+        radii = np.linalg.norm(xy - centres[:, :, None], axis=-1).max(axis=2)
+        saved = (self.geometry, self.actor_vao, self._actor_centres, self._actor_radii)
+        self.geometry = replace(geo, actor_corners=corners[None], horizon=1)
+        self.actor_vao, self._actor_centres, self._actor_radii = self._posed_vao, centres, radii
+        try:
+            return Renderer.counts.__wrapped__(self, camera, poses, 0, inside=inside)
+        finally:
+            self.geometry, self.actor_vao, self._actor_centres, self._actor_radii = saved
 
     def inside_obstacle(self, poses: np.ndarray) -> np.ndarray:
         """``(n,) bool``: the camera position lies inside a map box (0 < z < the cell's height)."""

@@ -48,6 +48,7 @@ from .model import (
     Scenario,
     World,
     _readonly,
+    check_actor_poses,
     check_pose_array,
     check_poses,
     check_states,
@@ -124,5 +125,6 @@ __all__ = [
     "check_states",
     "check_poses",
     "check_pose_array",
+    "check_actor_poses",
     "check_time_step",
 ]

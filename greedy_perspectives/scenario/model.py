@@ -416,6 +416,34 @@ def check_pose_array(poses: ArrayLike, columns: int = 4) -> np.ndarray:
     return arr
 
 
+ACTOR_COLUMNS = ("x", "y", "theta")
+
+
+def check_actor_poses(scenario: Scenario, actors: ArrayLike) -> np.ndarray:
+    """Explicit poses of the scenario's actors for one step, as an ``(n_actors, 3) float64`` array
+    ``x, y, theta`` (m, m, rad; the layout of ``Actor.trajectory`` rows), one row per actor in
+    scenario order. Every value must be finite, ``0 <= x <= nx g``, ``0 <= y <= ny g`` and
+    ``|theta| <= MAX_ABS_YAW``. Raises ``ValueError`` for a wrong shape, :class:`BoundsError`
+    (kind ``"actors"``) for the first non-finite value (row-major), else the first row of the first
+    column out of bounds."""
+    arr = np.asarray(actors, dtype=np.float64)
+    n = scenario.n_actors
+    if arr.shape != (n, 3):
+        raise ValueError(f"actors must be an ({n}, 3) array x, y, theta (one row per actor); got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, c = (int(v) for v in np.argwhere(bad)[0])
+        name = ACTOR_COLUMNS[c]
+        raise BoundsError("actors", i, c, name, arr[i, c], f"{name} must be a finite number, got {arr[i, c]!r}")
+    nx, ny = scenario.world.shape
+    g = scenario.world.grid_size
+    bounds = (Bound("x", 0.0, float(nx * g), "off the map", False),
+              Bound("y", 0.0, float(ny * g), "off the map", False),
+              Bound("theta", -MAX_ABS_YAW, MAX_ABS_YAW, "heading out of range", False))
+    _check_bounds("actors", arr, bounds, (0, 1, 2))
+    return arr + 0.0  # -0.0 -> 0.0: equal poses have equal bytes (the oracle's memo key)
+
+
 def check_poses(scenario: Scenario, poses: ArrayLike, t: int | None = None, *, box: bool = True) -> np.ndarray:
     """Continuous poses checked against ``scenario``, as a ``float64`` array.
 
