@@ -41,13 +41,13 @@ class ProtocolOnly:
     def stats(self) -> OracleStats:
         return self._inner.stats
 
-    def densities(self, robot, states, inside="blind"):
+    def densities(self, robot, states, inside="blind", actors=None):
         self.calls += 1
-        return self._inner.densities(robot, states, inside=inside)
+        return self._inner.densities(robot, states, inside=inside, actors=actors)
 
-    def densities_at(self, camera, poses, t, inside="blind"):
+    def densities_at(self, camera, poses, t, inside="blind", actors=None):
         self.calls += 1
-        return self._inner.densities_at(camera, poses, t, inside=inside)
+        return self._inner.densities_at(camera, poses, t, inside=inside, actors=actors)
 
 
 def assert_same_plan(a, b):
@@ -67,7 +67,7 @@ def test_same_inputs_give_identical_plans(tiny):
 
 
 def test_registry_names_in_order_and_the_cli_choices():
-    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation"]
+    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation", "receding"]
     assert all(callable(fn) for fn in PLANNERS.values())
 
 
@@ -77,6 +77,10 @@ def test_planners_use_only_the_protocol_and_match_the_oracle_bit_for_bit(tiny, c
     proxy = ProtocolOnly(oracle)
     assert isinstance(proxy, DensityOracle) and isinstance(oracle, DensityOracle)
     for name in PLANNERS:
+        if name == "receding" and compat_flags(compat).shared_camera_cache:
+            with pytest.raises(ValueError, match="does not emulate the authors' shared camera cache"):
+                plan(name, sc, oracle, 0, compat=compat)
+            continue
         direct = plan(name, sc, oracle, 0, compat=compat)
         calls = proxy.calls
         assert_same_plan(plan(name, sc, proxy, 0, compat=compat), direct)

@@ -49,7 +49,8 @@ def _mean_row(records: list[dict]) -> str:
 @click.command("plan")
 @click.argument("scenario_path", metavar="SCENARIO")
 @click.option("--planner", type=click.Choice(list(PLANNERS)), default="sequential", show_default=True,
-              help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation.")
+              help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation, "
+                   "receding (receding horizon on predicted actor motion).")
 @click.option("--start", "starts", default="0", show_default=True,
               help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
 @click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
@@ -58,8 +59,19 @@ def _mean_row(records: list[dict]) -> str:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
-@input_errors(starts="--start")
-def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
+@click.option("--window", type=int, default=8, show_default=True,
+              help="receding: steps planned ahead at each replan (W).")
+@click.option("--replan-every", type=int, default=1, show_default=True,
+              help="receding: steps executed between replans (K <= W).")
+@click.option("--predictor", default="constant-velocity", show_default=True,
+              help="receding: actor motion predictor: scripted, constant-velocity or noisy.")
+@click.option("--noise", type=float, default=0.5, show_default=True,
+              help="receding, noisy: position noise in m at one step ahead (grows with sqrt(steps)).")
+@click.option("--seed", type=int, default=0, show_default=True, help="receding, noisy: random seed.")
+@input_errors(starts="--start", window="--window", replan_every="--replan-every", predictor="--predictor",
+              noise="--noise")
+def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
+             window: int, replan_every: int, predictor: str, noise: float, seed: int) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
 
     def header(sc: Scenario) -> None:
@@ -73,7 +85,9 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
 
     o = options()
     records = plan_runs(scenario_path, planner, starts, compat, out=out, cache_dir=o.cache_dir, backend=o.gl,
-                        on_start=header, on_record=row)
+                        on_start=header, on_record=row, planner_options=(
+                            {"window": window, "replan_every": replan_every, "predictor": predictor, "noise": noise,
+                             "seed": seed} if planner == "receding" else None))
     if not as_json and len(records) > 1:
         click.echo(_mean_row(records))
     if out and not as_json:

@@ -204,7 +204,8 @@ class RewardOracle:
         states = check_states(self.scenario, states)
         if actors is not None:
             poses = check_actor_poses(self.scenario, actors)
-            step = self._stored_step(poses)
+            ts = np.unique(states[:, 3])
+            step = self._stored_step(poses, int(ts[0]) if len(ts) == 1 else None)
             if step is None:
                 return self._posed_densities(camera, states, poses, inside)
             states = np.concatenate([states[:, :3], np.full((len(states), 1), step, dtype=states.dtype)], axis=1)
@@ -238,7 +239,7 @@ class RewardOracle:
         poses = check_poses(self.scenario, poses, t, box=False)
         if actors is not None:
             placed = check_actor_poses(self.scenario, actors)
-            step = self._stored_step(placed)
+            step = self._stored_step(placed, int(t))
             if step is None:
                 return self._posed_densities_at(cam, poses, placed, inside)
             t = step
@@ -265,9 +266,12 @@ class RewardOracle:
 
     # -- actors at explicit poses ---------------------------------------------------------------
 
-    def _stored_step(self, actors: np.ndarray) -> int | None:
-        """The first step whose stored actor poses equal ``actors (A, 3)`` exactly, else None."""
+    def _stored_step(self, actors: np.ndarray, prefer: int | None = None) -> int | None:
+        """A step whose stored actor poses equal ``actors (A, 3)`` exactly: ``prefer`` (the queried
+        step) if it is one, else the first; None if there is none."""
         same = np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
+        if prefer is not None and prefer in same:
+            return int(prefer)
         return int(same[0]) if len(same) else None
 
     def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str) -> _PosedTable:

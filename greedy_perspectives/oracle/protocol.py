@@ -95,16 +95,21 @@ class DensityOracle(Protocol):
         """Counters; planners use ``hits``, ``misses`` and ``render_seconds``."""
         ...
 
-    def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind") -> np.ndarray:
+    def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind",
+                  actors: ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (a robot index or a
         :class:`~greedy_perspectives.scenario.Camera`) from discrete states ``states (n, 4)``
         integer ``x, y, heading, t`` (cell indices, heading index in ``0..K-1``, time step); the
         pose is the cell centre at the flight altitude. ``inside``: one of :data:`INSIDE_MODES`.
-        Raises ``ValueError`` for a bad shape, dtype, range or robot."""
+        ``actors``: ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad): draw the actors there for every
+        row instead of at step ``t`` of their trajectories (a predicted step). Raises
+        ``ValueError`` for a bad shape, dtype, range or robot."""
         ...
 
-    def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind") -> np.ndarray:
+    def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind",
+                     actors: ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index or a Camera) from
         continuous poses ``poses (n, 4)`` float ``x, y, z, yaw`` (m, m, m, rad) at time step
-        ``t``. ``inside``: one of :data:`INSIDE_MODES`. Raises ``ValueError`` for bad input."""
+        ``t``. ``inside``: one of :data:`INSIDE_MODES`. ``actors``: as for :meth:`densities`.
+        Raises ``ValueError`` for bad input."""
         ...

@@ -4,10 +4,12 @@
   without inter-robot collision constraints;
 - :func:`~.sequential.plan_round_robin` — the authors' ``iterations`` option: after the first
   pass, re-plan each robot given all the others;
-- :func:`~.formation.plan_formation` — the formation baseline (paper section "Formation Planning").
+- :func:`~.formation.plan_formation` — the formation baseline (paper section "Formation Planning");
+- :func:`~.receding.plan_receding` — receding-horizon sequential planning on predicted actor
+  motion (:mod:`.predictors`), scored on the true trajectories.
 
 ``plan(name, scenario, oracle, start)`` dispatches by name through the registry :data:`PLANNERS`
-(``sequential``, ``nocol``, ``round-robin``, ``formation``, in that order). ``compat`` names a
+(``sequential``, ``nocol``, ``round-robin``, ``formation``, ``receding``, in that order). ``compat`` names a
 :class:`Compat` preset (:mod:`.compat`): ``"paper"`` (the default) implements the paper;
 ``"authors-code"`` reproduces the authors' code wherever it deviates from the paper
 (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``, ``"authors-formation"``,
@@ -26,11 +28,13 @@ from ..oracle.protocol import DensityOracle
 from ..scenario import Scenario
 from .compat import COMPAT_MODES, COMPAT_PRESETS, Compat, averaging_of, compat_flags
 from .formation import plan_formation
+from .predictors import PREDICTORS, Predictor
+from .receding import plan_receding
 from .result import PlanResult, RobotPlan
 from .sequential import plan_round_robin, plan_sequential
 
 __all__ = ["RobotPlan", "PlanResult", "Compat", "PLANNERS", "COMPAT_MODES", "COMPAT_PRESETS", "compat_flags",
-           "averaging_of", "plan", "PlannerFn"]
+           "averaging_of", "plan", "PlannerFn", "PREDICTORS", "Predictor", "plan_receding"]
 
 
 class PlannerFn(Protocol):
@@ -56,12 +60,17 @@ def _formation(scenario: Scenario, oracle: DensityOracle, start: int, compat: st
     return plan_formation(scenario, oracle, compat=compat, **kw)  # the formation ignores starts
 
 
+def _receding(scenario: Scenario, oracle: DensityOracle, start: int, compat: str, **kw: Any) -> PlanResult:
+    return plan_receding(scenario, oracle, start, compat=compat, **kw)
+
+
 #: Planner names accepted by :func:`plan` and the CLI, each with its function.
 PLANNERS: dict[str, PlannerFn] = {
     "sequential": _sequential,  # paper Alg. 1 with inter-robot constraints
     "nocol": _nocol,  # paper Alg. 1 without them
     "round-robin": _round_robin,
     "formation": _formation,
+    "receding": _receding,  # receding horizon on predicted actor motion (window, replan_every, predictor)
 }
 
 

@@ -51,6 +51,9 @@ class PlanResult:
     cache: dict[str, int] = field(default_factory=dict)  # oracle hits / misses during this plan
     info: dict[str, Any] = field(default_factory=dict)  # planner-specific details (rounds, orientations, ...)
     robots_counted: int | None = None
+    #: measured (not deterministic) per-planner details that ``plan --json`` shows at the top level
+    #: (the receding planner's ``replans`` and ``replan_seconds``); ``info`` stays a function of the inputs
+    measured: dict[str, Any] = field(default_factory=dict)
 
     @property
     def objective(self) -> float:

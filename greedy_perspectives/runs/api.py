@@ -20,6 +20,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from ..planners import PLANNERS
 from ..scenario import Scenario, load
@@ -42,17 +43,23 @@ PathLike = str | os.PathLike[str]
 def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str | Sequence[int] = "0",
               compat: str = "paper", out: PathLike | None = None, cache_dir: PathLike | None = None,
               backend: str | None = None, on_start: Callable[[Scenario], None] | None = None,
-              on_record: Callable[[dict], None] | None = None) -> list[dict]:
+              on_record: Callable[[dict], None] | None = None,
+              planner_options: dict[str, Any] | None = None) -> list[dict]:
     """Plan ``scenario`` (a :class:`Scenario`, a shipped name or a path) with ``planner`` on each
     of ``starts`` (``all``, ``K``, ``K-L``, ``K,L,...`` or a sequence; the formation ignores them)
     and return the run records (``docs/cli.md``), in the order of the starts.
 
     With ``out``, every run also writes ``out/<stem>.json``, ``.csv`` and a bird's-eye ``.png``.
     ``on_start(scenario)`` is called once the arguments are valid, before planning;
-    ``on_record(record)`` after each run, as soon as it is written.
+    ``on_record(record)`` after each run, as soon as it is written. ``planner_options``: keyword
+    arguments of the planner (``receding``: ``window``, ``replan_every``, ``predictor``, ``noise``,
+    ``seed``), checked before anything runs (an :class:`InputError` naming the option).
     """
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}", "planner")
+    opts = dict(planner_options or {})
+    if planner == "receding":
+        _check_receding(opts)
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     if planner == "formation":
         if sc.formation is None:
@@ -68,7 +75,7 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     with RewardOracle(sc, cache_dir=cache_dir, backend=backend) as oracle:
         log.debug("plan %s: oracle cache %s", sc.name, oracle.cache_dir or "in memory only")
         for k in ks:
-            result, metrics = run_plan(sc, oracle, planner, k, compat=compat)
+            result, metrics = run_plan(sc, oracle, planner, k, compat=compat, **opts)
             rec = run_record(result, metrics, sc)
             records.append(rec)
             if out is not None:
@@ -79,6 +86,19 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
             if on_record is not None:
                 on_record(rec)
     return records
+
+
+def _check_receding(opts: dict[str, Any]) -> None:
+    """The receding planner's options, as :func:`~..planners.receding.check_receding_options`
+    says, raised as an :class:`InputError` naming the option."""
+    from ..planners.receding import DEFAULT_PREDICTOR, DEFAULT_REPLAN_EVERY, DEFAULT_WINDOW, check_receding_options
+
+    try:
+        check_receding_options(opts.get("window", DEFAULT_WINDOW), opts.get("replan_every", DEFAULT_REPLAN_EVERY),
+                               opts.get("predictor", DEFAULT_PREDICTOR), opts.get("noise", 0.5))
+    except ValueError as exc:
+        param = str(exc).split(" ", 1)[0].rstrip(":")
+        raise InputError(str(exc), param) from None
 
 
 def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequential",),

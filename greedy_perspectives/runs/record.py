@@ -93,6 +93,7 @@ def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> d
         "info": result.info,
         "trajectories": _trajectories(result),
         "version": __version__,
+        **result.measured,
     }
     return _clean(rec)
 

@@ -1,0 +1,230 @@
+"""Receding-horizon sequential planning on predicted actor motion (paper sections Problem and
+Discussion: "a receding-horizon setting based on scripted or predicted actor trajectories").
+
+At replan step ``k`` (``0, K, 2K, ...``) the robots know the actors' true poses at steps ``0..k``
+and nothing later. A predictor (:mod:`.predictors`) gives their poses for steps
+``k+1 .. k+L-1``, ``L - 1 = min(W, T-1-k)`` (the window clipped at the horizon). The sequential
+greedy planner (paper Alg. 1, robots in ``order``, inter-robot constraints on) plans the
+``L``-step window from the robots' current states: robot ``i``'s single-robot MDP
+(:func:`greedy_perspectives.mdp.build` with horizon ``L``, local step ``j`` = global ``k + j``)
+rewards each state with its marginal view gain on top of the robots before it in the window,
+with the actors drawn at the true poses at ``j = 0`` and the predicted ones after
+(``oracle.densities(..., actors=...)``). The robots execute the first ``min(K, L-1)`` steps; repeat
+until the horizon. The executed trajectories are then scored on the **true** trajectories.
+
+Constraints in a window (as the offline planner's, so that the ``scripted`` predictor with
+``W >= T - 1`` gives exactly the offline sequential plan): robot ``i`` may not enter a cell that a
+robot planned before it in the window holds at that step, nor the start cell of any other robot
+(of the run's start configuration) at any step. If that leaves some robot without a feasible
+window plan, the window is planned again with the other robots' *current* cells in place of
+their start cells, which is always feasible (every robot can hold its cell) and recorded as a
+``fallback`` in its replan entry.
+
+``info`` of the result: ``window``, ``replan_every``, ``predictor``, ``noise``, ``seed``,
+``order``, ``constraints``, ``fallbacks``; ``measured`` (top-level keys of ``plan --json``):
+``replans`` (per replan: ``step``, ``seconds`` (wall, predicting and planning), ``states``
+(explored), ``rendered`` (= ``misses``), ``hits``, ``misses``, ``render``, ``build``, ``solve``
+seconds, ``fallback``) and ``replan_seconds`` ``{p50, p95, max}``.
+Tie-breaks: those of :func:`greedy_perspectives.mdp.solve`; the noise of ``noisy`` is seeded.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from .. import mdp
+from ..camera import state_poses
+from ..oracle.protocol import DensityOracle
+from ..rewards import marginal_gain, view_reward
+from ..scenario import Scenario
+from .compat import compat_flags
+from .predictors import PREDICTORS, Predictor, make_predictor
+from .result import PlanResult, RobotPlan
+from .sequential import stationary_flags
+
+__all__ = ["plan_receding", "check_receding_options", "DEFAULT_WINDOW", "DEFAULT_REPLAN_EVERY",
+           "DEFAULT_PREDICTOR"]
+
+DEFAULT_WINDOW = 8  # steps planned ahead at each replan
+DEFAULT_REPLAN_EVERY = 1  # steps executed between replans
+DEFAULT_PREDICTOR = "constant-velocity"
+
+
+def check_receding_options(window: Any, replan_every: Any, predictor: Any, noise: Any) -> None:
+    """``ValueError`` naming the option (``window``, ``replan_every``, ``predictor``, ``noise``)
+    unless ``window >= 1`` and ``1 <= replan_every <= window`` are integers, ``predictor`` is a
+    name in :data:`~.predictors.PREDICTORS` or a callable and ``noise`` is finite and ``>= 0``."""
+    for name, v in (("window", window), ("replan_every", replan_every)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+    if replan_every > window:
+        raise ValueError(f"replan_every must be <= window ({window}), got {replan_every}")
+    if not callable(predictor) and predictor not in PREDICTORS:
+        raise ValueError(f"predictor must be one of {', '.join(PREDICTORS)} (or a callable), got {predictor!r}")
+    if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not math.isfinite(noise) or noise < 0:
+        raise ValueError(f"noise must be a finite number >= 0 (m), got {noise!r}")
+
+
+class _Window:
+    """One replan: the sequential greedy plan of an ``L``-step window from the current states."""
+
+    def __init__(self, sc: Scenario, oracle: DensityOracle, k: int, actors: list[np.ndarray | None],
+                 eps: float, rule: str):
+        self.sc, self.oracle, self.k, self.actors = sc, oracle, k, actors  # actors[j]: (A, 3) or None (true)
+        self.L = len(actors)
+        self.eps, self.rule = eps, rule
+        self.nx, self.ny = sc.world.shape
+        self.K = sc.motion.headings
+        self.seconds = {"build": 0.0, "solve": 0.0}
+        self.states = np.zeros(sc.n_robots, dtype=np.int64)  # states explored per robot
+
+    def densities(self, robot: int, states: np.ndarray) -> np.ndarray:
+        """``(n, F) float32`` for local states ``(n, 4)`` (t local), one oracle query per step."""
+        out = np.empty((len(states), self.oracle.n_faces), dtype=np.float32)
+        for j in np.unique(states[:, 3]):
+            sel = states[:, 3] == j
+            q = states[sel].copy()
+            q[:, 3] += self.k
+            pose = self.actors[int(j)]
+            out[sel] = self.oracle.densities(robot, q) if pose is None else self.oracle.densities(robot, q, actors=pose)
+        return out
+
+    def plan(self, current: np.ndarray, held: np.ndarray, order: Sequence[int]) -> dict[int, np.ndarray]:
+        """Window trajectories ``(L, 3)`` per robot from ``current (N, 3)``; ``held (N, 2)``: the
+        cell each robot reserves for the others at every step. ``ValueError`` if infeasible."""
+        coverage = np.zeros((self.L, self.oracle.n_faces))
+        trajs: dict[int, np.ndarray] = {}
+        for i in order:
+            reserved = np.zeros((self.L, self.nx, self.ny), dtype=bool)
+            for j, (x, y) in enumerate(held):
+                if j != i:
+                    reserved[:, x, y] = True
+            for tr in trajs.values():
+                reserved[np.arange(self.L), tr[:, 0], tr[:, 1]] = True
+            t0 = time.perf_counter()
+            start = (int(current[i, 0]), int(current[i, 1]), int(current[i, 2]))
+            space = mdp.build(self.sc.world, self.sc.motion, start, horizon=self.L, reserved=reserved)
+            self.seconds["build"] += time.perf_counter() - t0
+            states = space.all_states()
+            self.states[i] += len(states)
+            dens = self.densities(i, states)
+            reward = np.zeros((self.L, self.nx, self.ny, self.K))
+            x, y, h, t = states.T
+            reward[t, x, y, h] = marginal_gain(dens, coverage[t])
+            t0 = time.perf_counter()
+            sol = mdp.solve(space, reward, self.eps, self.rule)
+            self.seconds["solve"] += time.perf_counter() - t0
+            index = np.full((self.L, self.nx, self.ny, self.K), -1, dtype=np.int64)
+            index[t, x, y, h] = np.arange(len(states))
+            tr = np.asarray(sol.trajectory)
+            coverage += dens[index[np.arange(self.L), tr[:, 0], tr[:, 1], tr[:, 2]]]
+            trajs[i] = tr
+        return trajs
+
+
+def _percentiles(seconds: list[float]) -> dict[str, float]:
+    a = np.asarray(seconds, dtype=np.float64)
+    if not len(a):
+        return {"p50": 0.0, "p95": 0.0, "max": 0.0}
+    return {"p50": float(np.percentile(a, 50)), "p95": float(np.percentile(a, 95)), "max": float(a.max())}
+
+
+def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, window: int = DEFAULT_WINDOW,
+                  replan_every: int = DEFAULT_REPLAN_EVERY, predictor: str | Predictor = DEFAULT_PREDICTOR,
+                  noise: float = 0.5, seed: int = 0, order: Sequence[int] | None = None,
+                  compat: str = "paper") -> PlanResult:
+    """Receding-horizon sequential planning (module docstring) on start configuration ``start``.
+
+    ``window`` W (steps planned ahead), ``replan_every`` K (steps executed per replan, ``<= W``),
+    ``predictor`` (a name of :data:`~.predictors.PREDICTORS` or a :data:`~.predictors.Predictor`),
+    ``noise`` (m, for ``noisy``) and ``seed``; ``order``: planning order (default index order).
+    ``compat``: only the stationary rule applies (``authors-camera``'s shared cache is refused).
+    """
+    check_receding_options(window, replan_every, predictor, noise)
+    flags = compat_flags(compat)
+    if flags.shared_camera_cache:
+        raise ValueError(f"compat {compat!r}: the receding planner does not emulate the authors' shared camera cache")
+    t_start = time.perf_counter()
+    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
+    sc = scenario
+    T, N = sc.horizon, sc.n_robots
+    order = list(range(N)) if order is None else [int(i) for i in order]
+    if sorted(order) != list(range(N)):
+        raise ValueError(f"order must be a permutation of 0..{N - 1}, got {order}")
+    predict = predictor if callable(predictor) else make_predictor(predictor, sc, float(noise), int(seed))
+    true = np.stack([a.trajectory for a in sc.actors], axis=1)  # (T, A, 3)
+    eps = float(sc.planner.stationary_reward)
+    rule = "authors" if flags.stationary else "paper"
+    starts = sc.start_states(start).astype(np.int64)  # (N, 3)
+    executed = np.zeros((T, N, 3), dtype=np.int64)
+    executed[0] = starts
+    replans: list[dict[str, Any]] = []
+    totals = {"build": 0.0, "solve": 0.0}
+    explored = np.zeros(N, dtype=np.int64)
+    k = 0
+    while k < T - 1:
+        t0 = time.perf_counter()
+        h0, m0, r0 = oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds
+        steps = min(window, T - 1 - k)
+        pred = np.asarray(predict(true[:k + 1].copy(), steps), dtype=np.float64)
+        if pred.shape != (steps, sc.n_actors, 3):
+            raise ValueError(f"the predictor returned shape {pred.shape}, expected {(steps, sc.n_actors, 3)}")
+        win = _Window(sc, oracle, k, [None] + list(pred), eps, rule)
+        fallback = False
+        try:
+            trajs = win.plan(executed[k], starts[:, :2], order)
+        except ValueError:  # no feasible window plan under the start-cell rule: hold current cells
+            fallback = True
+            trajs = win.plan(executed[k], executed[k, :, :2], order)
+        run = min(replan_every, steps)
+        for i in range(N):
+            executed[k + 1:k + 1 + run, i] = trajs[i][1:1 + run]
+        seconds = time.perf_counter() - t0
+        st = oracle.stats
+        replans.append({"step": k, "seconds": seconds, "states": int(win.states.sum()), "rendered": st.misses - m0,
+                        "hits": st.hits - h0, "misses": st.misses - m0, "render": st.render_seconds - r0,
+                        "build": win.seconds["build"], "solve": win.seconds["solve"], "fallback": fallback})
+        totals["build"] += win.seconds["build"]
+        totals["solve"] += win.seconds["solve"]
+        explored += win.states
+        k += run
+    return _score(sc, oracle, start, compat, executed, t_start, stats0, totals, explored, {
+        "window": int(window), "replan_every": int(replan_every),
+        "predictor": predictor if isinstance(predictor, str) else getattr(predictor, "__name__", "custom"),
+        "noise": float(noise), "seed": int(seed), "order": order, "constraints": True,
+        "fallbacks": sum(r["fallback"] for r in replans)},
+        {"replans": replans, "replan_seconds": _percentiles([r["seconds"] for r in replans])})
+
+
+def _score(sc: Scenario, oracle: DensityOracle, start: int, compat: str, executed: np.ndarray, t_start: float,
+           stats0: tuple[int, int, float], totals: dict[str, float], explored: np.ndarray,
+           info: dict[str, Any], measured: dict[str, Any]) -> PlanResult:
+    """The executed trajectories ``(T, N, 3)`` scored on the true actor trajectories
+    (``states_explored``: per robot, summed over the replans)."""
+    T, N, _ = executed.shape
+    steps = np.arange(T)[:, None]
+    authors = compat_flags(compat).stationary
+    robots = []
+    for i in range(N):
+        traj = executed[:, i]
+        dens = oracle.densities(i, np.concatenate([traj, steps], axis=1))  # true actors at every step
+        robot = sc.robots[i]
+        robots.append(RobotPlan(name=robot.name, camera=robot.camera,
+                                poses=state_poses(sc.world, sc.motion.headings, traj), densities=dens,
+                                states=traj.copy(), stationary=stationary_flags(np.diff(traj, axis=0), authors),
+                                states_explored=int(explored[i])))
+    dens_all = np.stack([r.densities for r in robots], axis=1)  # (T, N, F)
+    eps = float(sc.planner.stationary_reward)
+    stationary = eps * float(sum(int(r.stationary.sum()) for r in robots if r.stationary is not None))
+    st = oracle.stats
+    timings = {"render": st.render_seconds - stats0[2], "build": totals["build"], "solve": totals["solve"],
+               "total": time.perf_counter() - t_start}
+    return PlanResult(scenario=sc.name, planner="receding", start=start, compat=compat, robots=tuple(robots),
+                      view_reward=np.asarray(view_reward(dens_all), dtype=np.float64), stationary_reward=stationary,
+                      timings=timings, cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
+                      info=info, robots_counted=sc.n_robots, measured=measured)

@@ -1,0 +1,124 @@
+"""Receding-horizon planning (planners/receding.py) and its predictors (planners/predictors.py).
+
+Exact expectations: the scripted predictor with a window covering the horizon gives the offline
+sequential plan bit for bit (Split, and the tiny world); predictors give the documented poses;
+bad options are refused naming the option.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from greedy_perspectives.metrics import collisions
+from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.planners import plan
+from greedy_perspectives.planners.predictors import make_predictor
+from greedy_perspectives.planners.receding import plan_receding
+
+from .planning_world import tiny_oracle, tiny_scenario
+
+
+def _same_plan(a, b) -> bool:
+    return (all(np.array_equal(x.states, y.states) for x, y in zip(a.robots, b.robots))
+            and np.array_equal(a.view_reward, b.view_reward) and a.objective == b.objective)
+
+
+def test_scripted_full_window_equals_the_offline_sequential_plan_on_split(split, split_renderer):
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        offline = plan("sequential", split, o, 2)
+        rec = plan("receding", split, o, 2, window=split.horizon, predictor="scripted")
+        assert _same_plan(offline, rec)
+        assert rec.planner == "receding" and len(rec.measured["replans"]) == split.horizon - 1
+        assert rec.cache["misses"] == 0  # the scripted future is the stored trajectories' entries
+        short = plan_receding(split, o, 2, window=3, predictor="scripted")
+        assert collisions(short, split) == (0, 0, 0)
+
+
+@pytest.mark.parametrize("replan_every", [1, 2])
+def test_receding_on_the_tiny_world(tmp_path, make_renderer, replan_every):
+    sc = tiny_scenario(tmp_path, horizon=6)
+    with tiny_oracle(sc, make_renderer) as o:
+        offline = plan("sequential", sc, o, 0)
+        assert _same_plan(offline, plan_receding(sc, o, 0, window=5, replan_every=replan_every, predictor="scripted"))
+        cv = plan_receding(sc, o, 0, window=2, replan_every=replan_every)
+        assert [r["step"] for r in cv.measured["replans"]] == list(range(0, 5, replan_every))
+        assert collisions(cv, sc) == (0, 0, 0)
+        assert set(cv.measured["replan_seconds"]) == {"p50", "p95", "max"}
+        r0 = cv.measured["replans"][0]
+        assert r0["rendered"] == r0["misses"] and r0["states"] > 0 and r0["fallback"] is False
+        # scored on the true trajectories: the same densities as querying the executed states
+        st = np.concatenate([cv.robots[0].states, np.arange(6)[:, None]], axis=1)
+        assert np.array_equal(cv.robots[0].densities, o.densities(0, st))
+        again = plan_receding(sc, o, 0, window=2, replan_every=replan_every)
+        assert _same_plan(cv, again)  # deterministic
+
+
+def test_predictors_give_the_documented_poses(split):
+    true = np.stack([a.trajectory for a in split.actors], axis=1)
+    assert np.array_equal(make_predictor("scripted", split)(true[:4], 3), true[4:7])
+    cv = make_predictor("constant-velocity", split)
+    assert np.array_equal(cv(true[:1], 2), np.stack([true[0], true[0]]))  # first step: stationary
+    obs = np.array([[[10.0, 10.0, 3.0]] * 2, [[11.0, 9.5, -3.0]] * 2])  # heading change wraps: +0.283
+    got = cv(obs, 2)
+    d = 2 * math.pi - 6.0
+    assert np.allclose(got[:, 0], [[12.0, 9.0, -3.0 + d], [13.0, 8.5, -3.0 + 2 * d]])
+    far = cv(np.array([[[25.0, 1.0, 0.0]] * 2, [[29.5, 0.5, 0.0]] * 2]), 2)
+    assert np.array_equal(far[1, 0, :2], [30.0, 0.0])  # clipped into the map box
+    noisy = make_predictor("noisy", split, 0.5, 7)
+    rng = np.random.default_rng(7)
+    want = true[3:6].copy()
+    want[..., :2] += 0.5 * np.sqrt([1.0, 2.0, 3.0])[:, None, None] * rng.standard_normal((3, 2, 2))
+    nx, ny = split.world.shape
+    want[..., 0], want[..., 1] = np.clip(want[..., 0], 0, nx), np.clip(want[..., 1], 0, ny)
+    assert np.array_equal(noisy(true[:3], 3), want)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"window": 0}, "window must be an integer >= 1"),
+    ({"window": 2, "replan_every": 3}, r"replan_every must be <= window \(2\)"),
+    ({"noise": -0.1}, "noise must be a finite number >= 0"),
+    ({"noise": float("nan")}, "noise must be a finite number >= 0"),
+    ({"predictor": "psychic"}, "predictor must be one of scripted, constant-velocity, noisy"),
+])
+def test_bad_options_are_refused_naming_the_option(split, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        plan_receding(split, None, 0, **kwargs)  # type: ignore[arg-type]  # refused before any query
+
+
+@pytest.mark.parametrize("args, option", [
+    (["--window", "0"], "--window"),
+    (["--window", "3", "--replan-every", "4"], "--replan-every"),
+    (["--noise", "-1"], "--noise"),
+    (["--noise", "nan"], "--noise"),
+    (["--predictor", "psychic"], "--predictor"),
+])
+def test_cli_refuses_bad_receding_options_with_exit_2_and_writes_nothing(tmp_path, args, option):
+    from click.testing import CliRunner
+
+    from greedy_perspectives.cli import cli as main
+
+    out = tmp_path / "out"
+    res = CliRunner().invoke(main, ["plan", "split", "--planner", "receding", *args, "--out", str(out)])
+    assert res.exit_code == 2 and f"Invalid value for {option}" in res.output
+    assert not out.exists()
+
+
+def test_cli_plan_receding_json_has_the_common_keys_and_the_replans(tmp_path, make_renderer):
+    import json
+
+    from click.testing import CliRunner
+
+    from greedy_perspectives.cli import cli as main
+
+    res = CliRunner().invoke(main, ["--cache-dir", str(tmp_path / "c"), "plan", "split", "--planner", "receding",
+                                    "--window", "2", "--replan-every", "2", "--predictor", "scripted", "--json"])
+    assert res.exit_code == 0, res.output
+    rec = json.loads(res.output.strip().splitlines()[-1])
+    for key in ("per_robot_view_reward", "collision_rate", "env_collisions", "inter_robot_collisions", "seconds",
+                "states_explored", "cache", "trajectories", "replans", "replan_seconds"):
+        assert key in rec
+    assert rec["planner"] == "receding" and len(rec["replans"]) == 7 and rec["collision_rate"] == 0
+    assert rec["info"]["window"] == 2 and rec["info"]["predictor"] == "scripted"
