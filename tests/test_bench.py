@@ -80,3 +80,12 @@ def test_service_record_keys_bit_equal_answers_and_a_clean_server_exit():
             assert set(size[kind]) == SERVICE_KIND_KEYS
             assert size[kind]["bit_equal"] is True
     assert {k: r[k] for k in SERVICE_SIZE_KEYS} == r["by_batch"]["8"]  # the first size at the top level
+
+
+def test_bench_replan_record_on_a_one_step_window():
+    r = bench.bench_replan((("split", 1),))
+    (c,) = r["cases"]
+    assert c["scenario"] == "split" and c["window"] == 1 and c["replans"] == 14 and c["robots"] == 4
+    assert set(c["replan_seconds"]) == {"p50", "p95", "max"} and c["rendered_per_replan"]["max"] > 0
+    assert set(c["split_seconds"]) == {"render", "build", "solve", "other", "total"}
+    assert c["target_p95_seconds"] is None and c["meets_target"] is None and c["fallbacks"] >= 0

@@ -1,4 +1,4 @@
-"""``bench render|plan|service|all``: the benchmarks of :mod:`greedy_perspectives.bench`, as JSON.
+"""``bench render|plan|service|replan|all``: the benchmarks of :mod:`greedy_perspectives.bench`, as JSON.
 
 Each command calls one benchmark function with the top-level ``--gl`` backend, prints a readable
 summary (or the JSON with ``--json``) and with ``-o`` also writes the JSON; progress goes to the
@@ -108,15 +108,50 @@ def bench_service_cmd(name: str, batch: int, batches: int, rounds: int, as_json:
             click.echo(line)
 
 
+def _replan_lines(res: dict) -> list[str]:
+    lines = []
+    for c in res["cases"]:
+        q, sp = c["replan_seconds"], c["split_seconds"]
+        target = "" if c["target_p95_seconds"] is None else (
+            f"; target p95 <= {c['target_p95_seconds']} s: {'met' if c['meets_target'] else 'MISSED'}")
+        lines.append(f"replan {c['scenario']} ({c['robots']} robots) W={c['window']}: p50 {q['p50']:.3f} s, "
+                     f"p95 {q['p95']:.3f} s, max {q['max']:.3f} s; {c['rendered_per_replan']['mean']:,.0f} states "
+                     f"rendered per replan; render {sp['render']:.2f} s, build {sp['build']:.2f} s, solve "
+                     f"{sp['solve']:.2f} s, other {sp['other']:.2f} s of {sp['total']:.2f} s{target}")
+    return lines
+
+
+@bench.command("replan")
+@click.option("--case", "cases", multiple=True, default=None,
+              help="SCENARIO:W, repeatable (default: split:8 split:15 large:6 forest:8).")
+@click.option("--json", "as_json", is_flag=True, help="Print the JSON.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+def bench_replan_cmd(cases: tuple[str, ...], as_json: bool, output: str | None) -> None:
+    """Receding-horizon replan latency (K = 1, constant-velocity, cold cache) per scenario and window."""
+    from ..bench import bench_replan
+    from ..bench.replan import REPLAN_CASES
+
+    try:
+        parsed = tuple((c.split(":")[0], int(c.split(":")[1])) for c in cases) if cases else REPLAN_CASES
+    except (IndexError, ValueError):
+        raise click.BadParameter(f"expected SCENARIO:W, got {cases!r}", param_hint="--case") from None
+    res = bench_replan(parsed, backend=options().gl, progress=None if as_json else log.info)
+    _emit(res, as_json, output)
+    if not as_json:
+        for line in _replan_lines(res):
+            click.echo(line)
+
+
 @bench.command("all")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default="bench.json", show_default=True)
 def bench_all_cmd(output: str) -> None:
     """Every benchmark, one JSON file (what make bench runs)."""
-    from ..bench import bench_plan, bench_render, bench_service, machine_info
+    from ..bench import bench_plan, bench_render, bench_replan, bench_service, machine_info
 
     gl = options().gl
     res = {"machine": machine_info(), "render": bench_render(backend=gl, progress=log.info),
-           "plan": bench_plan(backend=gl, progress=log.info), "service": bench_service(backend=gl, progress=log.info)}
+           "plan": bench_plan(backend=gl, progress=log.info), "service": bench_service(backend=gl, progress=log.info),
+           "replan": bench_replan(backend=gl, progress=log.info)}
     _emit(res, False, output)
     r, p = res["render"], res["plan"]
     for name, v in r.items():
@@ -124,6 +159,6 @@ def bench_all_cmd(output: str) -> None:
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
                f"({p['speedup_vs_authors_cold']:.0f}x faster than the authors' ~300 s)")
-    for line in _service_lines(res["service"]):
+    for line in _service_lines(res["service"]) + _replan_lines(res["replan"]):
         click.echo(line)
     click.echo(f"wrote {output}")
