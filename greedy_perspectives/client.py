@@ -371,23 +371,25 @@ class OracleClient:
                                for a in range(0, n, step)])
 
     def densities(self, robot: int | CameraLike, states: Any, inside: str = "blind",
-                  scenario: str | None = None) -> np.ndarray:
+                  scenario: str | None = None, actors: Any = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (or a Camera) from discrete
         states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``. ``inside``: only
-        ``"blind"`` (``ValueError`` otherwise)."""
+        ``"blind"`` (``ValueError`` otherwise). ``actors``: ``(n_actors, 3)`` x, y, theta drawn
+        for every row instead of the trajectories (the service checks them: 422 naming the entry)."""
         _check_inside(inside)
         rows = np.asarray(states).reshape(-1, 4)
         who: dict[str, Any] = {"robot": robot} if isinstance(robot, (int, np.integer)) else {"camera": robot}
-        return self._chunked(lambda s, e: StateViews(rows[s:e], **who), len(rows), scenario)
+        return self._chunked(lambda s, e: StateViews(rows[s:e], actors=actors, **who), len(rows), scenario)
 
     def densities_at(self, camera: CameraLike, poses: Any, t: int | None = None, inside: str = "blind",
-                     scenario: str | None = None) -> np.ndarray:
+                     scenario: str | None = None, actors: Any = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``camera`` (a robot index, a Camera or a mapping)
         from poses ``(n, 4)`` x, y, z, yaw at step ``t`` (or ``(n, 5)`` rows with their own t):
-        as ``RewardOracle.densities_at``. ``inside``: only ``"blind"`` (``ValueError`` otherwise)."""
+        as ``RewardOracle.densities_at``. ``inside``: only ``"blind"`` (``ValueError`` otherwise).
+        ``actors``: as for :meth:`densities`."""
         _check_inside(inside)
         rows = PoseViews(poses, camera, t).array()  # (n, 5) x, y, z, yaw, t
-        return self._chunked(lambda s, e: PoseViews(rows[s:e], camera), len(rows), scenario)
+        return self._chunked(lambda s, e: PoseViews(rows[s:e], camera, actors=actors), len(rows), scenario)
 
     # -- rewards --------------------------------------------------------------------------------
 

@@ -171,6 +171,7 @@ class StateViews:
     states: Any
     robot: int | None = None
     camera: CameraLike | None = None
+    actors: Any = None  # (n_actors, 3) x, y, theta drawn for every row instead of the trajectories
 
     def to_json(self, binary: bool = False) -> dict[str, Any]:
         """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
@@ -179,7 +180,10 @@ class StateViews:
         if a.size and not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"states must be integers x, y, heading, t; got dtype {a.dtype}")
         rows = a.reshape(-1, 4)
-        who = {"robot": int(self.robot)} if self.robot is not None else {"camera": camera_json(self.camera)}
+        who: dict[str, Any] = ({"robot": int(self.robot)} if self.robot is not None
+                               else {"camera": camera_json(self.camera)})
+        if self.actors is not None:
+            who["actors"] = np.asarray(self.actors, dtype=np.float64).tolist()
         if binary and (not rows.size or (rows.min() >= -2 ** 31 and rows.max() < 2 ** 31)):
             return {**who, "states": encode_array(rows, "int32")}
         return {**who, "states": np.ascontiguousarray(rows, dtype=np.int64)}
@@ -193,6 +197,7 @@ class PoseViews:
     poses: Any
     camera: CameraLike = 0
     t: int | None = None
+    actors: Any = None  # (n_actors, 3) x, y, theta drawn for every row instead of the trajectories
 
     def array(self) -> np.ndarray:
         """``(n, 5) float64`` rows x, y, z, yaw, t (t checked to be integers)."""
@@ -219,9 +224,12 @@ class PoseViews:
     def to_json(self, binary: bool = False) -> dict[str, Any]:
         """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
         little-endian float64 ``(n, 5)`` (the fast form; exact, NaN included for the server to name)."""
+        who: dict[str, Any] = {"camera": camera_json(self.camera)}
+        if self.actors is not None:
+            who["actors"] = np.asarray(self.actors, dtype=np.float64).tolist()
         if binary:
-            return {"camera": camera_json(self.camera), "poses": encode_array(self.array(), "float64")}
-        return {"camera": camera_json(self.camera), "poses": self.rows()}
+            return {**who, "poses": encode_array(self.array(), "float64")}
+        return {**who, "poses": self.rows()}
 
 
 #: A view group of a request.

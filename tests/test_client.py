@@ -16,12 +16,14 @@ import numpy as np
 import pytest
 
 from greedy_perspectives import load
+from greedy_perspectives.camera import state_poses
 from greedy_perspectives.client import ClientStats, OracleClient, ServiceError
 from greedy_perspectives.oracle import DensityOracle, RewardOracle
 from greedy_perspectives.planners import plan
 from greedy_perspectives.scenario import Camera
 
 from . import service_support as sup
+from .oracle_world import states_near_actors
 
 pytestmark = pytest.mark.gl
 
@@ -185,3 +187,21 @@ def test_importing_the_client_loads_neither_the_renderer_nor_the_scenario_reader
             "if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0 and r.stdout.strip() == "", (r.stdout, r.stderr)
+
+
+def test_actor_poses_over_http_equal_the_in_process_oracle_and_bad_ones_are_422(server, reference):
+    sc = server.scenarios["split"]
+    moved = np.stack([a.trajectory[6] for a in sc.actors])
+    moved[0, :2] += (1.0, 0.5)
+    states = states_near_actors(sc, (6,), 20, seed=3)
+    want = reference["split"].densities(0, states, actors=moved)
+    assert not np.array_equal(want, reference["split"].densities(0, states))  # the move shows
+    assert np.array_equal(server.client.densities(0, states, actors=moved), want)
+    poses = state_poses(sc.world, 8, states[:4, :3])
+    assert np.array_equal(server.client.densities_at(0, poses, 6, actors=moved),
+                          reference["split"].densities_at(0, poses, 6, actors=moved))
+    for bad, field in ((moved[:1], "views[0].actors"), (np.where([[False] * 3, [False, True, False]], np.nan, moved),
+                                                        "views[0].actors[1][1]")):
+        with pytest.raises(ServiceError) as info:
+            server.client.densities(0, states, actors=bad)
+        assert info.value.status == 422 and info.value.field == field

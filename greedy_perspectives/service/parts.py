@@ -29,8 +29,8 @@ from ..wire import WireError, decode_array
 from .limits import MAX_QUERIES
 from .schema import BinaryPoses, BinaryStates, CameraSpec, PoseQuery, RequestError, Seen, StateQuery, ViewGroup
 
-__all__ = ["Part", "covers", "resolve_camera", "check_states", "check_poses", "pose_parts", "decode_rows",
-           "group_arrays", "check_counts", "group_parts", "query_parts"]
+__all__ = ["Part", "covers", "resolve_camera", "check_states", "check_poses", "check_actors", "pose_parts",
+           "decode_rows", "group_arrays", "check_counts", "group_parts", "query_parts"]
 
 #: ``field_of(row, column)``: the request path of an entry, for error messages.
 FieldOf = Callable[[int, int], str]
@@ -46,11 +46,13 @@ class Part:
     t: int
     rows: np.ndarray  # states (n, 4) int64 x, y, heading, t; poses (n, 4) float64 x, y, z, yaw
     index: np.ndarray  # (n,) int64
+    actors: np.ndarray | None = None  # (n_actors, 3) float64 x, y, theta drawn instead of the step's
 
     @property
-    def key(self) -> tuple[str, Camera, int]:
-        """What parts must share to be merged into one oracle call: ``(kind, camera, t)``."""
-        return (self.kind, self.camera, self.t)
+    def key(self) -> tuple[str, Camera, int, bytes | None]:
+        """What parts must share to be merged into one oracle call: ``(kind, camera, t, actor
+        pose bytes or None)``."""
+        return (self.kind, self.camera, self.t, None if self.actors is None else self.actors.tobytes())
 
 
 def covers(part: Part, n: int) -> bool:
@@ -93,14 +95,27 @@ def check_poses(sc: Scenario, rows: np.ndarray, field_of: FieldOf) -> None:
         raise RequestError(422, field_of(exc.row, exc.column), exc.detail) from None
 
 
-def pose_parts(camera: Camera, rows: np.ndarray, index: np.ndarray) -> list[Part]:
+def check_actors(sc: Scenario, actors: Any, where: str) -> np.ndarray:
+    """A group's ``actors`` as ``(n_actors, 3) float64`` (:func:`model.check_actor_poses`); 422
+    naming ``<where>.actors`` for a wrong shape or ``<where>.actors[i][c]`` for a bad entry."""
+    try:
+        arr = np.array(actors, dtype=np.float64)
+        return model.check_actor_poses(sc, arr)
+    except model.BoundsError as exc:
+        raise RequestError(422, f"{where}.actors[{exc.row}][{exc.column}]", exc.detail) from None
+    except ValueError as exc:
+        raise RequestError(422, f"{where}.actors", str(exc)) from None
+
+
+def pose_parts(camera: Camera, rows: np.ndarray, index: np.ndarray,
+               actors: np.ndarray | None = None) -> list[Part]:
     """Split pose rows ``(n, 5)`` into one part per time step, in increasing ``t`` (the oracle
     takes one ``t`` a call); rows of one step keep their order."""
     t = rows[:, 4].astype(np.int64)
     order = np.argsort(t, kind="stable")
     steps, starts = np.unique(t[order], return_index=True)
     bounds = list(starts[1:]) + [len(order)]
-    return [Part("poses", camera, int(s), rows[order[a:b], :4], index[order[a:b]])
+    return [Part("poses", camera, int(s), rows[order[a:b], :4], index[order[a:b]], actors)
             for s, a, b in zip(steps, starts, bounds)]
 
 
@@ -156,15 +171,17 @@ def group_parts(sc: Scenario, groups: Sequence[ViewGroup], offset: int = 0,
         offset += n
         if not n:
             continue
+        actors = None if group.actors is None else check_actors(sc, group.actors, where)
+
         def field_of(i: int, c: int, where: str = where, kind: str = kind) -> str:
             return f"{where}.{kind}[{i}][{c}]"
 
         if kind == "states":
             check_states(sc, rows, field_of)
-            parts.append(Part("states", camera, -1, rows, index))
+            parts.append(Part("states", camera, -1, rows, index, actors))
         else:
             check_poses(sc, rows, field_of)
-            parts.extend(pose_parts(camera, rows, index))
+            parts.extend(pose_parts(camera, rows, index, actors))
     return parts, arrays
 
 

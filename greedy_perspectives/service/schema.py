@@ -123,6 +123,9 @@ class ViewGroup(Seen):
 
     states: StateRows | None = None
     poses: PoseRows | None = None
+    #: ``(n_actors, 3)`` x, y, theta (m, m, rad): draw the actors here for every row of the group
+    #: instead of at the rows' steps of their trajectories (checked in parts.py: 422 naming the entry)
+    actors: list[list[float]] | None = Field(default=None, max_length=1024)
 
     @model_validator(mode="after")
     def _check(self) -> ViewGroup:

@@ -185,7 +185,8 @@ class OracleWorker:
         gather that touches neither GL nor the disk, so it need not run on the worker thread; the
         lock keeps it from racing the worker's writes, evictions and stats. Same bits as
         ``RewardOracle.densities`` (which answers a fully known batch with this same gather)."""
-        if self._stopping or not self.alive or not parts or any(p.kind != "states" for p in parts):
+        if (self._stopping or not self.alive or not parts
+                or any(p.kind != "states" or p.actors is not None for p in parts)):
             return None
         if not self._oracle_lock.acquire(blocking=False):
             return None
@@ -284,13 +285,14 @@ class OracleWorker:
             except Exception:  # pragma: no cover - closing must not raise past shutdown
                 log.exception("closing an oracle failed")
 
-    def _call(self, scenario: str, key: tuple[str, Camera, int], rows: np.ndarray) -> np.ndarray:
-        kind, camera, t = key
+    def _call(self, scenario: str, key: tuple[str, Camera, int, bytes | None], rows: np.ndarray) -> np.ndarray:
+        kind, camera, t, actor_bytes = key
         oracle = self._oracles[scenario]
         self.stats.oracle_calls += 1
+        actors = None if actor_bytes is None else np.frombuffer(actor_bytes, dtype=np.float64).reshape(-1, 3)
         if kind == "states":
-            return oracle.densities(camera, rows)
-        return oracle.densities_at(camera, rows, t)
+            return oracle.densities(camera, rows, actors=actors)
+        return oracle.densities_at(camera, rows, t, actors=actors)
 
     def _execute(self, batch: list[Job]) -> None:
         """Answer a batch: images one by one, densities with one oracle call per (scenario, kind,
