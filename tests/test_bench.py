@@ -108,3 +108,12 @@ def test_plan_exactness_flags_hold_over_every_round_not_just_the_last(monkeypatc
     _rounds(monkeypatch, [_round(states=100), _round(states=101)])
     with pytest.raises(ValueError, match="different numbers of states"):
         bench.bench_plan("split", rounds=2)
+
+
+def test_bench_replan_record_on_a_one_step_window():
+    r = bench.bench_replan((("split", 1),))
+    (c,) = r["cases"]
+    assert c["scenario"] == "split" and c["window"] == 1 and c["replans"] == 14 and c["robots"] == 4
+    assert set(c["replan_seconds"]) == {"p50", "p95", "max"} and c["rendered_per_replan"]["max"] > 0
+    assert set(c["split_seconds"]) == {"render", "build", "solve", "other", "total"}
+    assert c["target_p95_seconds"] is None and c["meets_target"] is None and c["fallbacks"] >= 0

@@ -192,7 +192,7 @@ def plan_space_states(sc, robot):
 # ------------------------------------------------------------------------------------------------
 
 
-class TableOracle:
+class StateTableOracle:
     """A DensityOracle answering from a table ``dens[robot, x, y, heading, t] -> (F,)`` px/m^2."""
 
     def __init__(self, table: np.ndarray):
@@ -245,7 +245,7 @@ def _index(trajs, states):
 @pytest.mark.parametrize("seed", [6, 8, 16])
 def test_round_robin_improves_a_suboptimal_sequential_plan_to_the_exact_joint_optimum(tmp_path, seed):
     sc = tiny_scenario(tmp_path, eps=0.0)
-    oracle = TableOracle(_contested(seed, sc))
+    oracle = StateTableOracle(_contested(seed, sc))
     trajs, joint = _joint(sc, oracle)
     optimum = float(joint.max())
     seq = plan_sequential(sc, oracle, 0, constraints=False)
@@ -264,7 +264,7 @@ def test_round_robin_ends_where_no_single_robot_can_improve(tmp_path, seed):
     Seeds 0 and 7 are instances where that local optimum is below the joint optimum (and equals
     sequential's): round robin is coordinate ascent, not an exact joint search."""
     sc = tiny_scenario(tmp_path, eps=0.0)
-    oracle = TableOracle(_contested(seed, sc))
+    oracle = StateTableOracle(_contested(seed, sc))
     trajs, joint = _joint(sc, oracle)
     rr = plan_round_robin(sc, oracle, 0, constraints=False, rounds=10)
     assert rr.info["rounds"] < 10  # it converged

@@ -6,10 +6,12 @@
   pass, re-plan each robot given all the others;
 - :func:`~.formation.plan_formation` — the formation baseline (paper section "Formation Planning");
 - :func:`~.exact.plan_exact` — the exact joint optimum of a small team (dynamic programming over the
-  joint state; a size guard refuses large instances).
+  joint state; a size guard refuses large instances);
+- :func:`~.receding.plan_receding` — receding-horizon sequential planning on predicted actor
+  motion (:mod:`.predictors`), scored on the true trajectories.
 
 ``plan(name, scenario, oracle, start)`` dispatches by name through the registry :data:`PLANNERS`
-(``sequential``, ``nocol``, ``round-robin``, ``formation``, ``exact``, in that order). ``compat`` names a
+(``sequential``, ``nocol``, ``round-robin``, ``formation``, ``exact``, ``receding``, in that order). ``compat`` names a
 :class:`Compat` preset (:mod:`.compat`): ``"paper"`` (the default) implements the paper;
 ``"authors-code"`` reproduces the authors' code wherever it deviates from the paper
 (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``, ``"authors-formation"``,
@@ -29,11 +31,13 @@ from ..scenario import Scenario
 from .compat import COMPAT_MODES, COMPAT_PRESETS, Compat, averaging_of, compat_flags
 from .exact import plan_exact
 from .formation import plan_formation
+from .predictors import PREDICTORS, Predictor
+from .receding import plan_receding
 from .result import PlanResult, RobotPlan
 from .sequential import plan_round_robin, plan_sequential
 
 __all__ = ["RobotPlan", "PlanResult", "Compat", "PLANNERS", "COMPAT_MODES", "COMPAT_PRESETS", "compat_flags",
-           "averaging_of", "plan", "PlannerFn"]
+           "averaging_of", "plan", "PlannerFn", "PREDICTORS", "Predictor", "plan_receding"]
 
 
 class PlannerFn(Protocol):
@@ -63,6 +67,10 @@ def _exact(scenario: Scenario, oracle: DensityOracle, start: int, compat: str, *
     return plan_exact(scenario, oracle, start, compat=compat, **kw)
 
 
+def _receding(scenario: Scenario, oracle: DensityOracle, start: int, compat: str, **kw: Any) -> PlanResult:
+    return plan_receding(scenario, oracle, start, compat=compat, **kw)
+
+
 #: Planner names accepted by :func:`plan` and the CLI, each with its function.
 PLANNERS: dict[str, PlannerFn] = {
     "sequential": _sequential,  # paper Alg. 1 with inter-robot constraints
@@ -70,6 +78,7 @@ PLANNERS: dict[str, PlannerFn] = {
     "round-robin": _round_robin,
     "formation": _formation,
     "exact": _exact,  # the joint optimum, small instances only
+    "receding": _receding,  # receding horizon on predicted actor motion (window, replan_every, predictor)
 }
 
 
