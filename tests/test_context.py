@@ -17,6 +17,7 @@ from greedy_perspectives.errors import GLUnavailableError
 from greedy_perspectives.geometry import SceneGeometry
 from greedy_perspectives.oracle import RewardOracle
 from greedy_perspectives.render import Renderer, create_context
+from greedy_perspectives.render.context import egl_device_count, egl_devices, parse_backend
 
 APT = "libegl1 libegl-mesa0 libgl1 libgl1-mesa-dri"
 
@@ -222,3 +223,127 @@ def test_render_unknown_scenario_is_a_one_line_error():
     r = CliRunner().invoke(cli, ["render", "spilt"])
     assert r.exit_code == 2
     assert r.stderr.strip() == "error: spilt: no such file or shipped scenario (did you mean 'split'?)"
+
+
+# ------------------------------------------------------------------------------------------------
+# EGL device selection: --gl egl:N, $GREEDY_PERSPECTIVES_GL_DEVICE, doctor's device list
+# ------------------------------------------------------------------------------------------------
+
+
+@pytest.fixture
+def no_device_env(monkeypatch):
+    monkeypatch.delenv("GREEDY_PERSPECTIVES_GL_DEVICE", raising=False)
+
+
+@pytest.mark.parametrize("text,expected", [
+    ("egl", ("egl", None)), ("EGL:0", ("egl", 0)), (" egl:12 ", ("egl", 12)), ("auto", ("auto", None)),
+    ("osmesa", ("osmesa", None)), ("glfw", ("glfw", None))])
+def test_parse_backend_reads_an_egl_device_index(text, expected):
+    assert parse_backend(text) == expected
+
+
+@pytest.mark.parametrize("text", ["egl:", "egl:-1", "egl:x", "osmesa:0", "vulkan", "auto:1"])
+def test_parse_backend_refuses_anything_else(text):
+    with pytest.raises(ValueError, match="egl:N"):
+        parse_backend(text)
+
+
+def _device_counts(sc, backend):
+    geo = SceneGeometry.from_scenario(sc)
+    rng = np.random.default_rng(12)
+    st = np.stack([rng.integers(8, 24, 120), rng.integers(0, 14, 120), rng.integers(0, 8, 120)], axis=1)
+    poses = state_poses(sc.world, 8, st)
+    with Renderer(geo, backend=backend) as r:
+        return r.backend, r.counts(sc.robots[1].camera, poses, 3), r.info["renderer"]
+
+
+@pytest.mark.gl
+def test_egl_device_0_works_and_counts_as_the_default(no_device_env, split):
+    devices = egl_devices()
+    assert egl_device_count() == len(devices) >= 1
+    assert devices[0].index == 0 and devices[0].works
+    gl = create_context("egl:0")
+    try:
+        assert gl.backend == "egl" and gl.device == 0
+        assert gl.renderer == devices[0].renderer
+    finally:
+        gl.release()
+    backend, default, _ = _device_counts(split, None)
+    backend0, dev0, _ = _device_counts(split, "egl:0")
+    assert backend == backend0 == "egl"
+    assert (default.sum(axis=1) > 0).sum() >= 20
+    assert np.array_equal(default, dev0)
+
+
+@pytest.mark.gl
+def test_device_environment_variable_selects_the_device(monkeypatch):
+    monkeypatch.setenv("GREEDY_PERSPECTIVES_GL_DEVICE", "0")
+    gl = create_context()  # auto + a device: EGL on that device
+    try:
+        assert gl.backend == "egl" and gl.device == 0
+    finally:
+        gl.release()
+    with pytest.raises(GLUnavailableError, match="selects an EGL device, but the backend is 'osmesa'"):
+        create_context("osmesa")
+    monkeypatch.setenv("GREEDY_PERSPECTIVES_GL_DEVICE", "zero")
+    with pytest.raises(GLUnavailableError, match="GREEDY_PERSPECTIVES_GL_DEVICE='zero'"):
+        create_context()
+
+
+@pytest.mark.gl
+def test_out_of_range_device_is_a_clear_error_naming_the_count(monkeypatch, no_device_env):
+    n = egl_device_count()
+    assert n is not None and n >= 1
+    with pytest.raises(GLUnavailableError) as exc:
+        create_context(f"egl:{n}")
+    msg = str(exc.value)
+    assert f"EGL device {n} requested (--gl egl:{n})" in msg
+    assert f"EGL lists {n} device" in msg and "doctor" in msg
+    assert "osmesa" not in msg  # no fall-back to another backend
+    monkeypatch.setenv("GREEDY_PERSPECTIVES_GL_DEVICE", str(n + 3))
+    with pytest.raises(GLUnavailableError, match=f"GREEDY_PERSPECTIVES_GL_DEVICE={n + 3}.*EGL lists {n} device"):
+        create_context()
+    # the command line: one error line, exit 2
+    monkeypatch.delenv("GREEDY_PERSPECTIVES_GL_DEVICE")
+    r = CliRunner().invoke(cli, ["--gl", f"egl:{n}", "render", "split", "--state", "15,5,0", "-o", "/dev/null"])
+    assert r.exit_code == 2
+    assert r.stderr.strip().startswith(f"error: EGL device {n} requested") and f"lists {n} device" in r.stderr
+
+
+def test_bad_gl_option_is_a_usage_error():
+    r = CliRunner().invoke(cli, ["--gl", "egl:x", "doctor"])
+    assert r.exit_code == 2 and "Invalid value for '--gl'" in r.stderr and "egl:N" in r.stderr
+
+
+@pytest.mark.gl
+def test_doctor_lists_the_egl_devices(no_device_env):
+    r = CliRunner().invoke(cli, ["doctor", "--seconds", "0.1"])
+    assert r.exit_code == 0, r.output
+    devices = egl_devices()
+    assert f"EGL devices ({len(devices)};" in r.stdout
+    for d in devices:
+        assert re.search(rf"^\s+egl:{d.index}\s+ok\s+{re.escape(d.renderer)}", r.stdout, re.M), r.stdout
+    r = CliRunner().invoke(cli, ["--gl", "egl:0", "doctor", "--seconds", "0.1"])
+    assert r.exit_code == 0 and "selected: egl device 0: " in r.stdout
+
+
+def _hardware_device():
+    hardware = [d for d in egl_devices() if d.works and not d.software]
+    if not hardware:
+        found = ", ".join(f"egl:{d.index} {d.renderer}" for d in egl_devices()) or "none"
+        pytest.skip(f"no hardware EGL device here (EGL lists: {found}); needs e.g. an NVIDIA GPU with "
+                    "the container toolkit, see docs/docker.md")
+    return hardware[0]
+
+
+@pytest.mark.gl
+def test_a_hardware_egl_device_renders_planning_counts_equal_to_its_reference(no_device_env, split):
+    d = _hardware_device()
+    sc = split
+    st = np.array([[15, 5, 0], [12, 3, 2], [20, 8, 5]])
+    poses = state_poses(sc.world, 8, st)
+    with Renderer(SceneGeometry.from_scenario(sc), backend=f"egl:{d.index}") as r:
+        assert r.info["renderer"] == d.renderer
+        fast = r.counts(sc.robots[1].camera, poses, 2)
+        ref = r.counts(sc.robots[1].camera, poses, 2, reference=True)
+    assert np.array_equal(fast, ref) and fast.sum() > 0

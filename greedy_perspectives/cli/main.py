@@ -14,6 +14,7 @@ from __future__ import annotations
 import click
 
 from .. import __version__
+from ..render.context import parse_backend
 from .bench import bench
 from .common import Group, Options, install_logging
 from .runs import plan_cmd, reproduce_cmd, sweep_cmd
@@ -24,10 +25,22 @@ from .view import doctor_cmd, render
 __all__ = ["cli", "main"]
 
 
+def _gl_option(ctx: click.Context, param: click.Parameter, value: str | None) -> str | None:
+    """``--gl``: one of auto, egl, egl:N, osmesa, glfw (a usage error otherwise)."""
+    if value is None:
+        return None
+    try:
+        name, device = parse_backend(value)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc)) from None
+    return name if device is None else f"{name}:{device}"
+
+
 @click.group(cls=Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="greedy-perspectives")
-@click.option("--gl", type=click.Choice(["auto", "egl", "osmesa", "glfw"]), default=None,
-              help="OpenGL backend (default: $GREEDY_PERSPECTIVES_GL or auto: EGL, then OSMesa, then glfw).")
+@click.option("--gl", default=None, callback=_gl_option, metavar="[auto|egl|egl:N|osmesa|glfw]",
+              help="OpenGL backend (default: $GREEDY_PERSPECTIVES_GL or auto: EGL, then OSMesa, then glfw); "
+                   "egl:N uses EGL device N (see doctor; also $GREEDY_PERSPECTIVES_GL_DEVICE).")
 @click.option("--cache-dir", type=click.Path(file_okay=False), default=None,
               help="Reward-oracle cache folder (default: $GREEDY_PERSPECTIVES_CACHE or "
                    "~/.cache/greedy-perspectives).")

@@ -23,6 +23,15 @@ __all__ = ["doctor_cmd", "render", "parse_numbers"]
 def _doctor_lines(r: DoctorReport) -> list[str]:
     lines = ["OpenGL backends:"]
     lines += [f"  {name:<7} {'ok ' if ok else 'no '} {what}" for name, ok, what in r.backends]
+    if not r.egl_devices:
+        lines.append("EGL devices: none listed (no EGL_EXT_device_enumeration here)")
+    else:
+        lines.append(f"EGL devices ({len(r.egl_devices)}; pick one with --gl egl:N or $GREEDY_PERSPECTIVES_GL_DEVICE):")
+        for d in r.egl_devices:
+            kind = "software" if d.software else "hardware"
+            extra = f" [{d.vendor}{', ' + d.drm_file if d.drm_file else ''}]" if d.works else ""
+            lines.append(f"  egl:{d.index:<3} {'ok ' if d.works else 'no '} {d.renderer}{extra} ({kind})"
+                         if d.works else f"  egl:{d.index:<3} no  {d.renderer}")
     return lines
 
 

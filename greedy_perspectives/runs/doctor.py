@@ -25,6 +25,7 @@ class DoctorReport:
     self_test: dict | None  # greedy_perspectives.bench.self_test's result, or None
     install_hint: str  # what to install when no backend works
     error: GreedyPerspectivesError | None = None  # why the selected backend or the self-test failed
+    egl_devices: tuple = ()  # render.context.EGLDevice per device EGL_EXT_device_enumeration lists
 
     @property
     def any_backend(self) -> bool:
@@ -41,17 +42,20 @@ def doctor(seconds: float = 1.0, backend: str | None = None) -> DoctorReport:
     """Probe every GL backend, make a context with ``backend`` (``None``: ``$GREEDY_PERSPECTIVES_GL``
     or auto) and run the self-test on it for about ``seconds``."""
     from ..bench import self_test
-    from ..render.context import INSTALL_HINT, create_context, probe_backends
+    from ..render.context import INSTALL_HINT, create_context, egl_devices, probe_backends
 
     backends = tuple(probe_backends())
+    devices = tuple(egl_devices())
     if not any(ok for _, ok, _ in backends):
-        return DoctorReport(backends, None, None, INSTALL_HINT)
+        return DoctorReport(backends, None, None, INSTALL_HINT, egl_devices=devices)
     try:
         gl = create_context(backend)
         try:
-            selected = f"{gl.backend}: {gl.renderer}, OpenGL {gl.version}"
+            where = f" device {gl.device}" if gl.device is not None else ""
+            selected = f"{gl.backend}{where}: {gl.renderer}, OpenGL {gl.version}"
         finally:
             gl.release()
-        return DoctorReport(backends, selected, self_test(seconds, backend=backend), INSTALL_HINT)
+        return DoctorReport(backends, selected, self_test(seconds, backend=backend), INSTALL_HINT,
+                            egl_devices=devices)
     except GreedyPerspectivesError as exc:  # e.g. a backend forced with --gl that does not work here
-        return DoctorReport(backends, None, None, INSTALL_HINT, error=exc)
+        return DoctorReport(backends, None, None, INSTALL_HINT, error=exc, egl_devices=devices)
