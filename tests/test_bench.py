@@ -80,3 +80,27 @@ def test_service_record_keys_bit_equal_answers_and_a_clean_server_exit():
             assert set(size[kind]) == SERVICE_KIND_KEYS
             assert size[kind]["bit_equal"] is True
     assert {k: r[k] for k in SERVICE_SIZE_KEYS} == r["by_batch"]["8"]  # the first size at the top level
+
+
+@pytest.mark.gl
+def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
+    from greedy_perspectives.bench.render import bench_sweeps, scenario_records
+
+    res = bench_sweeps(("split", "merge"), steps=2)
+    assert set(res) == {"sweeps", "sweep_steps", "renderer"}
+    assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
+    assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
+    # the extra keys sit beside the scenario records; scenario_records drops them again
+    combined = {"split": {"states_per_s": 1.0}, **res}
+    assert scenario_records(combined) == {"split": {"states_per_s": 1.0}}
+
+
+def test_sweeps_default_to_the_five_paper_scenarios(monkeypatch):
+    from greedy_perspectives.bench import render as R
+    from greedy_perspectives.scenario.catalog import PAPER_SCENARIOS
+
+    seen = []
+    monkeypatch.setattr(R, "_sweep_one", lambda name, steps, backend: (seen.append((name, steps)) or 1.0, "gpu"))
+    res = R.bench_sweeps(steps=2)
+    assert seen == [(n, 2) for n in PAPER_SCENARIOS] and len(seen) == 5
+    assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu"}

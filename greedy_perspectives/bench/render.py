@@ -6,6 +6,11 @@ planning path in one batch, as the planner asks ("R200" of ``../shared/RENDERING
 then a full sweep of one time step (every state, step ``horizon // 2``), each with the read-back
 and with the compute-shader reduction. The variants are interleaved round by round and medians
 are reported, so a noisy shared machine slows them alike.
+
+With ``sweep_steps`` > 0 (the CLI's default), :func:`bench_sweeps` adds two keys beside the
+scenarios: ``sweeps`` (paper scenario -> whole-step sweep states/s: every grid state of robot 1's
+camera at ``sweep_steps`` evenly spaced time steps, one :meth:`Renderer.counts` call per step, one
+timed pass after a warm-up) and ``renderer`` (the driver's ``GL_RENDERER`` string).
 """
 
 from __future__ import annotations
@@ -22,7 +27,10 @@ from ..render.renderer import Renderer
 from ..scenario import Camera
 from .common import Progress, sample_states, timed
 
-__all__ = ["bench_render"]
+__all__ = ["bench_render", "bench_sweeps", "scenario_records"]
+
+#: The keys :func:`bench_render` adds beside the scenario records when ``sweep_steps`` > 0.
+EXTRA_KEYS = ("sweeps", "sweep_steps", "renderer")
 
 #: Planning-path passes per timed round (one pass over ``sample`` states is too short to time).
 REPEATS = 10
@@ -123,9 +131,43 @@ def _bench_one(name: str, sample: int, rounds: int, backend: str | None, progres
         return _summary(seconds, case, bool(np.array_equal(a, b)), fast, rounds)
 
 
+def _sweep_one(name: str, steps: int, backend: str | None) -> tuple[float, str]:
+    """Whole-step sweep states/s of scenario ``name`` over ``steps`` time steps, and the renderer."""
+    sc = scenario_mod.load(name)
+    case = _case(sc, 1)
+    ts = sorted({round(i * (sc.horizon - 1) / max(steps - 1, 1)) for i in range(steps)})
+    with Renderer(SceneGeometry.from_scenario(sc), backend=backend) as r:
+        r.counts(case.camera, case.sweep_poses[:64], ts[0])  # warm up shaders and targets
+        seconds = timed(lambda: [r.counts(case.camera, case.sweep_poses, t) for t in ts])
+        return round(len(ts) * len(case.sweep_poses) / seconds, 1), str(r.info["renderer"])
+
+
+def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: str | None = None,
+                 progress: Progress = None) -> dict:
+    """``{"sweeps": {scenario: states/s}, "sweep_steps": steps, "renderer": GL_RENDERER}`` for
+    the whole-step sweeps of ``names`` (default: the five paper scenarios)."""
+    from ..scenario.catalog import PAPER_SCENARIOS
+
+    rates, renderer = {}, ""
+    for name in names or PAPER_SCENARIOS:
+        if progress:
+            progress(f"sweep {name}: {steps} time steps")
+        rates[name], renderer = _sweep_one(name, steps, backend)
+    return {"sweeps": rates, "sweep_steps": steps, "renderer": renderer}
+
+
+def scenario_records(res: dict) -> dict:
+    """The per-scenario records of a :func:`bench_render` result (without its extra keys)."""
+    return {k: v for k, v in res.items() if k not in EXTRA_KEYS}
+
+
 def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200, rounds: int = 3,
-                 backend: str | None = None, progress: Progress = None) -> dict:
+                 backend: str | None = None, progress: Progress = None, sweep_steps: int = 0) -> dict:
     """States/s of the naive path and of the planning path on ``sample`` random states of time
     step 0 of each scenario in ``names``, interleaved over ``rounds``; plus a full sweep of one
-    time step and the compute-shader reduction for comparison. Returns ``{name: record}``."""
-    return {name: _bench_one(name, sample, rounds, backend, progress) for name in names}
+    time step and the compute-shader reduction for comparison. Returns ``{name: record}``, and
+    with ``sweep_steps`` > 0 also :func:`bench_sweeps`'s keys for the five paper scenarios."""
+    res: dict = {name: _bench_one(name, sample, rounds, backend, progress) for name in names}
+    if sweep_steps > 0:
+        res.update(bench_sweeps(steps=sweep_steps, backend=backend, progress=progress))
+    return res

@@ -35,17 +35,24 @@ def _emit(res: dict, as_json: bool, output: str | None) -> None:
 @click.option("--scenario", "names", multiple=True, default=("split", "forest"), show_default=True)
 @click.option("--sample", default=200, show_default=True, help="Random states per round.")
 @click.option("--rounds", default=3, show_default=True)
-@click.option("--json", "as_json", is_flag=True, help="Print one JSON object keyed by scenario.")
+@click.option("--sweep-steps", default=2, show_default=True,
+              help="Time steps of the whole-step sweeps of the five paper scenarios (0: none).")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object keyed by scenario (plus sweeps, sweep_steps, renderer).")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
-def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, as_json: bool, output: str | None) -> None:
+def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, sweep_steps: int, as_json: bool,
+                     output: str | None) -> None:
     """States/s of the naive full-frame path and of the planning path, and their ratio."""
     from ..bench import bench_render
+    from ..bench.render import scenario_records
 
     res = bench_render(tuple(names), sample=sample, rounds=rounds, backend=options().gl,
-                       progress=None if as_json else log.info)
+                       progress=None if as_json else log.info, sweep_steps=sweep_steps)
     _emit(res, as_json, output)
     if not as_json:
-        for name, r in res.items():
+        for name, rate in res.get("sweeps", {}).items():
+            click.echo(f"{name}: whole-step sweep {rate:,.0f} states/s ({res['sweep_steps']} time steps)")
+        for name, r in scenario_records(res).items():
             click.echo(f"{name}: naive {r['naive_states_per_s']:,.0f} states/s, planning path "
                        f"{r['states_per_s']:,.0f} states/s, ratio {r['ratio']:.1f}x; full sweep "
                        f"{r['sweep_states_per_s']:,.0f} states/s; read-back vs compute reduction "
@@ -113,13 +120,14 @@ def bench_service_cmd(name: str, batch: int, batches: int, rounds: int, as_json:
 def bench_all_cmd(output: str) -> None:
     """Every benchmark, one JSON file (what make bench runs)."""
     from ..bench import bench_plan, bench_render, bench_service, machine_info
+    from ..bench.render import scenario_records
 
     gl = options().gl
-    res = {"machine": machine_info(), "render": bench_render(backend=gl, progress=log.info),
+    res = {"machine": machine_info(), "render": bench_render(backend=gl, progress=log.info, sweep_steps=2),
            "plan": bench_plan(backend=gl, progress=log.info), "service": bench_service(backend=gl, progress=log.info)}
     _emit(res, False, output)
     r, p = res["render"], res["plan"]
-    for name, v in r.items():
+    for name, v in scenario_records(r).items():
         click.echo(f"render {name}: planning path {v['states_per_s']:,.0f} states/s vs naive "
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
