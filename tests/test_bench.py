@@ -117,3 +117,27 @@ def test_bench_replan_record_on_a_one_step_window():
     assert set(c["replan_seconds"]) == {"p50", "p95", "max"} and c["rendered_per_replan"]["max"] > 0
     assert set(c["split_seconds"]) == {"render", "build", "solve", "other", "total"}
     assert c["target_p95_seconds"] is None and c["meets_target"] is None and c["fallbacks"] >= 0
+
+
+@pytest.mark.gl
+def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
+    from greedy_perspectives.bench.render import bench_sweeps, scenario_records
+
+    res = bench_sweeps(("split", "merge"), steps=2)
+    assert set(res) == {"sweeps", "sweep_steps", "renderer"}
+    assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
+    assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
+    # the extra keys sit beside the scenario records; scenario_records drops them again
+    combined = {"split": {"states_per_s": 1.0}, **res}
+    assert scenario_records(combined) == {"split": {"states_per_s": 1.0}}
+
+
+def test_sweeps_default_to_the_five_paper_scenarios(monkeypatch):
+    from greedy_perspectives.bench import render as R
+    from greedy_perspectives.scenario.catalog import PAPER_SCENARIOS
+
+    seen = []
+    monkeypatch.setattr(R, "_sweep_one", lambda name, steps, backend: (seen.append((name, steps)) or 1.0, "gpu"))
+    res = R.bench_sweeps(steps=2)
+    assert seen == [(n, 2) for n in PAPER_SCENARIOS] and len(seen) == 5
+    assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu"}
