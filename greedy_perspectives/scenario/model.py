@@ -41,6 +41,21 @@ DEFAULT_FAR = 1000.0  # m: far clipping distance, beyond any shipped map
 MAX_ALTITUDE = 1000.0  # m: poses need 0 <= z <= this (catches millimetres given for metres)
 MAX_ABS_YAW = 100.0  # rad: poses need |yaw| <= this (about 16 turns; catches degrees for radians)
 
+# Limits a scenario file must keep (checked at load, scenario/reader.py), so that validation
+# rejects what would later crash or hang (each with its unit and reason).
+NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}"  # scenario names: output file names and URL parts
+NAME_CHARACTERS = "letters, digits, '.', '_' and '-', starting with a letter or digit, at most 64"
+MAX_HEIGHT = MAX_ALTITUDE  # m: height-map cells, actor heights, flight and formation altitude
+#   (float32 geometry: past ~1e7 m a metre is lost, near 3e38 m it overflows)
+MAX_RENDER_SIDE = 2048  # px: rendered width or height (render_scale x size): GL framebuffers
+MAX_HEADINGS = 360  # headings per turn (1 degree): the state graph and memo grow with it
+MAX_TRANSLATION_CELLS = 10  # cells: max_translation / grid_size; successors grow as its square
+MAX_HORIZON = 1000  # time steps: one actor pose per step is in the file; memo and plans grow with it
+MAX_CYLINDER_SIDES = 256  # sides of a cylinder actor: one reward face each
+MAX_ROBOTS_PER_ACTOR = 64  # formation robots around one actor: one camera and one render each
+MAX_ORIENTATIONS = 360  # formation orientations per step: one render batch each
+MAX_MEMO_BYTES = 2 * 1024**3  # bytes: the oracle's dense memo, horizon x nx x ny x headings x faces x 4
+
 # Tolerance for "within the maximum translation / rotation" comparisons, so that a bound written
 # as 0.7854 admits the heading step 2 pi / 8 = 0.785398... and sqrt(2) is admitted by 1.4143.
 _BOUND_TOL = 1e-6
@@ -206,9 +221,11 @@ class MotionModel:
         kmax = int(math.floor(self.max_heading_change / step + _BOUND_TOL))
         kmax = min(kmax, self.headings // 2)
         out: list[int] = [0]
+        taken = {0}  # headings reached so far, mod K (a set: O(K), not O(K^2))
         for k in range(1, kmax + 1):
             for s in (-k, k):
-                if s % self.headings not in [o % self.headings for o in out]:
+                if s % self.headings not in taken:
+                    taken.add(s % self.headings)
                     out.append(s)
         return np.array(out, dtype=np.int64)
 

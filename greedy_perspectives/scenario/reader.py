@@ -10,6 +10,15 @@ file and the key path (``actors[1].trajectory: 14 poses, horizon is 15``). Unkno
 rejected before anything in their mapping is read, with a did-you-mean suggestion, so a misspelt
 required key is reported as misspelt, not as missing. Booleans are never numbers; numbers must be
 finite; an *integer* also accepts a float with no fractional part.
+
+Also rejected, each with a named limit of :mod:`.model` and its reason: a ``name`` that is not a
+slug (:data:`~.model.NAME_CHARACTERS`: it names output files and URLs), a key given twice in one
+mapping (YAML would keep only the last), two robots or two actors with one name (they head CSV
+columns), heights above :data:`~.model.MAX_HEIGHT`, rendered sizes above
+:data:`~.model.MAX_RENDER_SIDE`, and headings, translations, horizons, cylinder sides, formation
+sizes and a dense memo past their ``MAX_*`` bounds. A file that is not UTF-8, nested too deeply or
+holds a CSV field past the csv module's limit is one error too, never a traceback. Values shown in
+messages are cut short without being expanded (an aliased YAML value may be huge when printed).
 """
 
 from __future__ import annotations
@@ -17,6 +26,8 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import re
+import reprlib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +41,17 @@ from .model import (
     DEFAULT_FAR,
     DEFAULT_NEAR,
     DEFAULT_RENDER_SCALE,
+    MAX_CYLINDER_SIDES,
+    MAX_HEADINGS,
+    MAX_HEIGHT,
+    MAX_HORIZON,
+    MAX_MEMO_BYTES,
+    MAX_ORIENTATIONS,
+    MAX_RENDER_SIDE,
+    MAX_ROBOTS_PER_ACTOR,
+    MAX_TRANSLATION_CELLS,
+    NAME_CHARACTERS,
+    NAME_PATTERN,
     Actor,
     Box,
     Camera,
@@ -57,9 +79,53 @@ def _type_name(v: Any) -> str:
     return type(v).__name__
 
 
+_REPR = reprlib.Repr()
+_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 3, 4, 4, 4
+_REPR.maxstring, _REPR.maxother = 50, 50
+
+
 def _show(v: Any) -> str:
-    text = repr(v)
+    """``v`` for a message, at most 60 characters; never expands more than a few levels and items
+    of it (``repr`` of an aliased YAML value, a "billion laughs", would take minutes and gigabytes)."""
+    text = _REPR.repr(v)
     return text if len(text) <= 60 else text[:57] + "..."
+
+
+MAX_YAML_DEPTH = 64  # levels of nested YAML collections: scenario files use 5; deeper would recurse in Python
+
+
+class _UniqueKeyLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that refuses a key given twice in one mapping (YAML keeps the last) and
+    collections nested deeper than :data:`MAX_YAML_DEPTH` (stopped while composing, before the rest
+    of the file is read)."""
+
+    _depth = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        self._depth += 1
+        try:
+            if self._depth > MAX_YAML_DEPTH:
+                mark = self.peek_event().start_mark
+                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_YAML_DEPTH} levels deep "
+                                                              f"(MAX_YAML_DEPTH)", mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        seen: dict[Any, int] = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                first = seen.get(key)
+            except TypeError:  # an unhashable key: SafeLoader's own error follows
+                continue
+            if first is not None:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {_show(key)} (first at line {first}; YAML would keep only "
+                                f"the last)", key_node.start_mark)
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
 
 
 class _Node:
@@ -87,11 +153,16 @@ class _Node:
         return self.data[k]
 
     def number(self, k: str, *, default: Any = _MISSING, minimum: float | None = None,
-               positive: bool = False, integer: bool = False) -> Any:
+               positive: bool = False, integer: bool = False, maximum: float | None = None,
+               why: str = "") -> Any:
+        """The number at ``k``; ``maximum`` (with ``why``, the named limit and its reason) bounds it."""
         if default is not _MISSING and self.data.get(k) is None:
             return default
         v = self.raw(k, _MISSING, _expected(integer, minimum, positive))
-        return _check_number(v, self.file, self.key(k), integer=integer, minimum=minimum, positive=positive)
+        v = _check_number(v, self.file, self.key(k), integer=integer, minimum=minimum, positive=positive)
+        if maximum is not None and v > maximum:
+            raise self.error(k, f"must be <= {maximum:g} ({why}), got {v if isinstance(v, int) else f'{v:g}'}")
+        return v
 
     def boolean(self, k: str, default: Any = _MISSING) -> bool:
         v = self.raw(k, default, "true or false")
@@ -200,6 +271,12 @@ def _camera(node: _Node) -> Camera:
         raise node.error("far", f"must be greater than near ({cam.near:g}), got {cam.far:g}")
     if cam.render_scale > 1:
         raise node.error("render_scale", f"must be <= 1, got {cam.render_scale:g}")
+    rw, rh = cam.render_size
+    if max(rw, rh) > MAX_RENDER_SIDE:
+        side = "width" if rw >= rh else "height"
+        raise node.error(side, f"renders at {rw} x {rh} px (render_scale {cam.render_scale:g}), more than "
+                               f"MAX_RENDER_SIDE {MAX_RENDER_SIDE} px per side (GL framebuffer size); lower "
+                               f"{side} or render_scale")
     return cam
 
 
@@ -227,7 +304,15 @@ def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
     if (hm < 0).any():
         i, j = np.argwhere(hm < 0)[0]
         raise ScenarioError(node.file, key, f"{path}: heights must be >= 0, cell [{i}, {j}] is {hm[i, j]:g}")
+    if (hm > MAX_HEIGHT).any():
+        i, j = np.argwhere(hm > MAX_HEIGHT)[0]
+        raise ScenarioError(node.file, key, f"{path}: heights must be <= {MAX_HEIGHT:g} m ({_HEIGHT_WHY}), "
+                                            f"cell [{i}, {j}] is {hm[i, j]:g}")
     return _readonly(hm), rel
+
+
+_HEIGHT_WHY = "MAX_HEIGHT: float32 geometry"
+_TRANSLATION_WHY = f"MAX_TRANSLATION_CELLS: {MAX_TRANSLATION_CELLS} cells of the grid, the successors of a state"
 
 
 def _world(node: _Node, base: Path) -> World:
@@ -236,28 +321,33 @@ def _world(node: _Node, base: Path) -> World:
     world = World(
         height_map=hm,
         grid_size=node.number("grid_size", default=1.0, positive=True),
-        flight_altitude=node.number("flight_altitude", positive=True),
+        flight_altitude=node.number("flight_altitude", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
         time_step=node.number("time_step", positive=True),
-        horizon=node.number("horizon", minimum=1, integer=True),
+        horizon=node.number("horizon", minimum=1, integer=True, maximum=MAX_HORIZON,
+                            why="MAX_HORIZON: one actor pose per step; memo and plans grow with it"),
         height_map_file=rel,
     )
     return world
 
 
-def _motion(node: _Node, time_step: float) -> MotionModel:
+def _motion(node: _Node, time_step: float, grid_size: float) -> MotionModel:
     node.check(_MOTION_KEYS)
-    headings = node.number("headings", minimum=1, integer=True)
+    headings = node.number("headings", minimum=1, integer=True, maximum=MAX_HEADINGS,
+                           why="MAX_HEADINGS: the state graph and the memo grow with it")
     per_step = [k for k in ("max_translation", "max_heading_change") if k in node.data]
     velocity = [k for k in ("max_speed", "max_yaw_rate") if k in node.data]
     if per_step and velocity:
         raise node.error(velocity[0], f"give either max_translation/max_heading_change (per step) or "
                                       f"max_speed/max_yaw_rate (per second), not both (found {per_step[0]})")
+    reach = MAX_TRANSLATION_CELLS * grid_size  # m per step
     if velocity:
-        speed = node.number("max_speed", minimum=0)
+        speed = node.number("max_speed", minimum=0, maximum=reach / time_step,
+                            why=f"{_TRANSLATION_WHY}, per time step {time_step:g} s")
         yaw_rate = node.number("max_yaw_rate", minimum=0)
         motion = MotionModel(headings, speed * time_step, yaw_rate * time_step, "velocity")
     else:
-        motion = MotionModel(headings, node.number("max_translation", minimum=0),
+        motion = MotionModel(headings, node.number("max_translation", minimum=0, maximum=reach,
+                                                   why=_TRANSLATION_WHY),
                              node.number("max_heading_change", minimum=0), "per-step")
     return motion
 
@@ -271,10 +361,12 @@ def _shape(node: _Node) -> Box | Cylinder:
     node.check(_SHAPE_KEYS[kind])
     if kind == "box":
         shape: Box | Cylinder = Box(node.number("width", positive=True), node.number("length", positive=True),
-                                    node.number("height", positive=True))
+                                    node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY))
     else:
-        shape = Cylinder(node.number("radius", positive=True), node.number("height", positive=True),
-                         node.number("sides", minimum=3, integer=True))
+        shape = Cylinder(node.number("radius", positive=True),
+                         node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
+                         node.number("sides", minimum=3, integer=True, maximum=MAX_CYLINDER_SIDES,
+                                     why="MAX_CYLINDER_SIDES: one reward face each"))
     return shape
 
 
@@ -319,10 +411,12 @@ def _formation(node: _Node | None) -> FormationSettings | None:
         return None
     node.check(_FORMATION_KEYS)
     f = FormationSettings(
-        robots_per_actor=node.number("robots_per_actor", minimum=1, integer=True),
+        robots_per_actor=node.number("robots_per_actor", minimum=1, integer=True, maximum=MAX_ROBOTS_PER_ACTOR,
+                                     why="MAX_ROBOTS_PER_ACTOR: one camera and one render each"),
         radius=node.number("radius", positive=True),
-        height=node.number("height", positive=True),
-        orientations=node.number("orientations", default=8, minimum=1, integer=True),
+        height=node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
+        orientations=node.number("orientations", default=8, minimum=1, integer=True, maximum=MAX_ORIENTATIONS,
+                                 why="MAX_ORIENTATIONS: one render batch each"),
         camera=_camera(node.section("camera")),
     )
     return f
@@ -355,6 +449,46 @@ def _starts(top: _Node, robots: tuple[Robot, ...], world: World, base: Path) -> 
     return configs, ""
 
 
+_NAME_RE = re.compile(NAME_PATTERN)
+
+
+def _name(top: _Node, fallback: str) -> str:
+    """The scenario's name: a slug (:data:`~.model.NAME_PATTERN`), since it names output files
+    (``<name>-<planner>-<start>.json``) and URLs (``/scenarios/<name>``). Without a ``name`` key,
+    the folder's name with every other character replaced by ``-``."""
+    if top.data.get("name") is None:
+        slug = re.sub(r"[^A-Za-z0-9._-]", "-", fallback).lstrip("._-")[:64]
+        return slug or "scenario"
+    name = top.string("name")
+    if not _NAME_RE.fullmatch(name):
+        raise top.error("name", f"{_show(name)} is not a valid name ({NAME_CHARACTERS}): it names output "
+                                f"files and URLs")
+    return name
+
+
+def _unique_names(file: str, section: str, names: list[str]) -> None:
+    """Two robots (or actors) may not share a name: they head the columns of run CSVs."""
+    first: dict[str, int] = {}
+    for i, n in enumerate(names):
+        if n in first:
+            raise ScenarioError(file, f"{section}[{i}].name", f"{n!r} is already the name of "
+                                                             f"{section}[{first[n]}]; names must differ")
+        first[n] = i
+
+
+def _check_memo(top: _Node, world: World, motion: MotionModel, actors: tuple[Actor, ...]) -> None:
+    """The oracle's dense memo (horizon x nx x ny x headings x faces float32) fits MAX_MEMO_BYTES."""
+    faces = sum(a.shape.sides + 2 if isinstance(a.shape, Cylinder) else 6 for a in actors)  # geometry.actor_mesh
+    nx, ny = world.shape
+    size = world.horizon * nx * ny * motion.headings * faces * 4
+    if size > MAX_MEMO_BYTES:
+        raise ScenarioError(top.file, "world", f"the reward memo would take {size / 2**30:.1f} GiB (horizon "
+                                               f"{world.horizon} x {nx} x {ny} cells x {motion.headings} headings "
+                                               f"x {faces} faces x 4 bytes), more than MAX_MEMO_BYTES "
+                                               f"{MAX_MEMO_BYTES // 2**30} GiB; use a smaller map, horizon or "
+                                               f"headings")
+
+
 # ----------------------------------------------------------------------------------------------
 # Loading
 # ----------------------------------------------------------------------------------------------
@@ -365,11 +499,16 @@ def load(spec: str | os.PathLike) -> Scenario:
     path = resolve(spec)
     file = str(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError(file, "", f"cannot read file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(file, "", f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset "
+                                      f"{exc.start})") from None
     try:
-        data = yaml.safe_load(text)
+        data = yaml.load(text, Loader=_UniqueKeyLoader)  # noqa: S506 (a SafeLoader)
+    except RecursionError:
+        raise ScenarioError(file, "", "invalid YAML: nested too deeply") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else ""
@@ -387,10 +526,10 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
     base = path.parent
     top = _Node(data, "", file)
     top.check(_TOP_KEYS)
-    name = top.string("name", default=base.name or path.stem)
+    name = _name(top, base.name or path.stem)
     description = top.string("description", default="")
     world = _world(top.section("world"), base)
-    motion = _motion(top.section("motion"), world.time_step)
+    motion = _motion(top.section("motion"), world.time_step, world.grid_size)
 
     actors_raw = top.items("actors", "a list of actors")
     if not actors_raw:
@@ -401,6 +540,9 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
     if not robots_raw:
         raise top.error("robots", "at least one robot is needed")
     robots = tuple(_robot(_Node(r, f"robots[{i}]", file), i) for i, r in enumerate(robots_raw))
+    _unique_names(file, "actors", [a.name for a in actors])
+    _unique_names(file, "robots", [r.name for r in robots])
+    _check_memo(top, world, motion, actors)
 
     planner = _planner(top.child("planner", None))
     formation = _formation(top.child("formation", None))

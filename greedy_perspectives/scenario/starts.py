@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -36,14 +36,13 @@ def read_starts_csv(path: Path, n_robots: int) -> list[np.ndarray]:
     if not path.is_file():
         raise ScenarioError(file, "", "file not found")
     rows: list[list[float]] = []
-    with open(path, newline="") as fh:
-        for lineno, fields in enumerate(csv.reader(fh), start=1):
-            cells = [c.strip() for c in fields]
-            if not any(cells):
-                continue
-            if not rows and [c.lower() for c in cells] == _HEADER:
-                continue
-            rows.append(_row(fields, cells, file, f"line {lineno}"))
+    for lineno, fields in _csv_rows(path):
+        cells = [c.strip() for c in fields]
+        if not any(cells):
+            continue
+        if not rows and [c.lower() for c in cells] == _HEADER:
+            continue
+        rows.append(_row(fields, cells, file, f"line {lineno}"))
     if not rows:
         raise ScenarioError(file, "", "no start poses")
     if len(rows) % n_robots:
@@ -51,6 +50,23 @@ def read_starts_csv(path: Path, n_robots: int) -> list[np.ndarray]:
                                       f"(configuration k is rows k*{n_robots} .. k*{n_robots}+{n_robots - 1})")
     arr = np.array(rows, dtype=np.float64)
     return [arr[k:k + n_robots] for k in range(0, len(rows), n_robots)]
+
+
+def _csv_rows(path: Path) -> Iterator[tuple[int, list[str]]]:
+    """``(line number, fields)`` of each CSV line; a file that is not UTF-8 or a field past the csv
+    module's size limit is a :class:`ScenarioError` naming the line."""
+    file = str(path)
+    lineno = 0
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.reader(fh)
+            for fields in reader:
+                lineno = reader.line_num
+                yield lineno, fields
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(file, "", f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x})") from None
+    except csv.Error as exc:
+        raise ScenarioError(file, f"line {lineno + 1}", f"unreadable CSV ({exc})") from None
 
 
 def _row(fields: list[str], cells: list[str], file: str, where: str) -> list[float]:
@@ -100,12 +116,11 @@ def _check_starts(configs: list[np.ndarray], world: World, file: str,
 def _csv_line(path: Path, row: int) -> int:
     """1-based line number of data row ``row`` (0-based) in a starts CSV, for messages."""
     n = -1
-    with open(path, newline="") as fh:
-        for lineno, fields in enumerate(csv.reader(fh), start=1):
-            cells = [c.strip() for c in fields]
-            if not any(cells) or (n < 0 and [c.lower() for c in cells] == _HEADER):
-                continue
-            n += 1
-            if n == row:
-                return lineno
+    for lineno, fields in _csv_rows(path):
+        cells = [c.strip() for c in fields]
+        if not any(cells) or (n < 0 and [c.lower() for c in cells] == _HEADER):
+            continue
+        n += 1
+        if n == row:
+            return lineno
     return -1

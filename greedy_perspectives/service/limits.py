@@ -10,7 +10,7 @@ the one home of the state/pose bounds).
 
 from __future__ import annotations
 
-from ..scenario.model import MAX_ABS_YAW, MAX_ALTITUDE
+from ..scenario.model import MAX_ABS_YAW, MAX_ALTITUDE, MAX_RENDER_SIDE
 from ..wire import DEFAULT_PORT
 
 __all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_PENDING_QUERIES", "COALESCE_QUERIES",
@@ -29,8 +29,8 @@ MAX_BODY_BYTES = 4 * 1024 * 1024
 MAX_PENDING_QUERIES = 65536
 #: views the worker takes into one batch: coalesced jobs are merged up to this.
 COALESCE_QUERIES = 16384
-#: px: rendered width or height of an inline camera or an image (GL framebuffers and answer size).
-MAX_RENDER_SIDE = 2048
+# MAX_RENDER_SIDE (px: rendered width or height of a camera or an image; GL framebuffers and
+# answer size) is the scenario model's too: a scenario file is held to the same bound.
 # MAX_ALTITUDE (m: poses need 0 <= z <= this) and MAX_ABS_YAW (rad: poses need |yaw| <= this)
 # are imported from scenario.model above, with their reasons.
 #: per scenario: memo tables of inline cameras kept in memory (LRU; each is ~10-20 MB, evicted ones
