@@ -322,15 +322,17 @@ class RewardOracle:
 
     def forget(self, camera: int | Camera, poses_only: bool = False) -> None:
         """Drop ``camera``'s in-memory answers (all, or only the continuous poses; every inside
-        mode) to bound memory; answers on disk stay there and are reloaded or recomputed on
-        demand, never wrong."""
+        mode) to bound memory, never wrong. All: the table goes, and its answers are reloaded
+        from disk when the camera is next asked. Poses only: the pose chunks already read stay
+        marked as read, so a forgotten pose asked again is rendered again (one pose), never the
+        trigger for reloading every pose chunk on disk (which would undo the bound: each miss
+        past the bound reloaded about a million entries)."""
         for inside in INSIDE_MODES:
             key = self.camera_key(self.camera_of(camera), inside)
             if poses_only:
                 table = self._tables.get(key)
                 if table is not None:
                     table.poses.clear()
-                    table.seen = {n for n in table.seen if not n.startswith("poses-")}
             else:
                 self._tables.pop(key, None)
 

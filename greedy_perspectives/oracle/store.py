@@ -23,6 +23,7 @@ import io
 import json
 import logging
 import os
+import stat
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
@@ -53,30 +54,44 @@ class Chunk:
     values: np.ndarray
 
 
+MAX_HEADER_BYTES = 4096  # bytes: a chunk's JSON header line (about 200 in practice); read before the payload
+
+
 def read_chunk(path: Path, key: str, n_faces: int) -> tuple[str, np.ndarray, np.ndarray]:
     """``(kind, rows, values)`` of one chunk file, verified; raises ``ValueError`` on any
-    inconsistency (magic, header, key, checksum, layout, size, negative or non-finite densities)
-    and ``OSError`` if it cannot be read."""
-    data = path.read_bytes()
-    if not data.startswith(MAGIC):
-        raise ValueError("bad magic")
-    rest = data[len(MAGIC):]
-    nl = rest.find(b"\n")
-    if nl < 0:
-        raise ValueError("truncated header")
-    header = json.loads(rest[:nl])
-    payload = rest[nl + 1:]
-    if header.get("key") != key:
-        raise ValueError("chunk belongs to another key")
+    inconsistency (not a regular file, magic, header, key, size, checksum, layout, negative or
+    non-finite densities) and ``OSError`` if it cannot be read.
+
+    Only a regular file is read (a FIFO is opened without blocking and refused, a link to a
+    device such as ``/dev/zero`` refused), and only after its size matches the one its header
+    implies, so no file makes a read hang or run out of memory."""
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    with os.fdopen(fd, "rb") as fh:
+        st = os.fstat(fh.fileno())
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError("not a regular file")
+        head = fh.read(len(MAGIC) + MAX_HEADER_BYTES)
+        if not head.startswith(MAGIC):
+            raise ValueError("bad magic")
+        nl = head.find(b"\n", len(MAGIC))
+        if nl < 0:
+            raise ValueError("truncated header")
+        header = json.loads(head[len(MAGIC):nl])
+        if not isinstance(header, dict) or header.get("key") != key:
+            raise ValueError("chunk belongs to another key")
+        n, faces, kind = int(header["n"]), int(header["faces"]), header["kind"]
+        if faces != n_faces or kind not in KINDS or n < 0:
+            raise ValueError("unexpected layout")
+        row_dtype, width = _ROW_LAYOUT[kind]
+        row_bytes = n * width * np.dtype(row_dtype).itemsize
+        if st.st_size != nl + 1 + row_bytes + n * faces * 4:
+            raise ValueError(f"payload size mismatch: the file has {st.st_size} bytes, its header implies "
+                             f"{nl + 1 + row_bytes + n * faces * 4}")
+        payload = head[nl + 1:] + fh.read(st.st_size - len(head))
+    if len(payload) != row_bytes + n * faces * 4:
+        raise ValueError("payload size mismatch (changed while read)")
     if hashlib.sha256(payload).hexdigest() != header.get("sha256"):
         raise ValueError("checksum mismatch (truncated or modified)")
-    n, faces, kind = int(header["n"]), int(header["faces"]), header["kind"]
-    if faces != n_faces or kind not in KINDS:
-        raise ValueError("unexpected layout")
-    row_dtype, width = _ROW_LAYOUT[kind]
-    row_bytes = n * width * np.dtype(row_dtype).itemsize
-    if len(payload) != row_bytes + n * faces * 4:
-        raise ValueError("payload size mismatch")
     buf = io.BytesIO(payload).getbuffer()
     rows = np.frombuffer(buf[:row_bytes], dtype=row_dtype).reshape(n, width)
     values = np.frombuffer(buf[row_bytes:], dtype=np.float32).reshape(n, faces)
