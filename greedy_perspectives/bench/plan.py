@@ -17,6 +17,7 @@ import numpy as np
 from .. import scenario as scenario_mod
 from ..oracle import RewardOracle
 from ..planners import plan
+from ..runs.inputs import InputError, check_index
 from .common import Progress
 
 __all__ = ["AUTHORS_SPLIT_SECONDS", "bench_plan"]
@@ -51,6 +52,9 @@ def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential",
     cold oracle cache, a warm on-disk cache and a warm in-memory cache; the counts and the
     exactness flags are those of the last round."""
     sc = scenario_mod.load(name)
+    if rounds < 1:
+        raise InputError(f"rounds must be >= 1, got {rounds}", "rounds")
+    check_index(start, sc.n_starts, "start")
     runs = []
     for r in range(rounds):
         if progress:

@@ -19,6 +19,7 @@ from .. import scenario as scenario_mod
 from ..camera import state_poses
 from ..geometry import SceneGeometry
 from ..render.renderer import Renderer
+from ..runs.inputs import InputError
 from ..scenario import Camera
 from .common import Progress, sample_states, timed
 
@@ -128,4 +129,7 @@ def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200
     """States/s of the naive path and of the planning path on ``sample`` random states of time
     step 0 of each scenario in ``names``, interleaved over ``rounds``; plus a full sweep of one
     time step and the compute-shader reduction for comparison. Returns ``{name: record}``."""
+    for what, v in (("sample", sample), ("rounds", rounds)):
+        if v < 1:
+            raise InputError(f"{what} must be >= 1, got {v}", what)
     return {name: _bench_one(name, sample, rounds, backend, progress) for name in names}

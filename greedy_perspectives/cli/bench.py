@@ -11,7 +11,7 @@ import json
 
 import click
 
-from .common import Group, log, options
+from .common import Group, input_errors, log, options
 
 __all__ = ["bench"]
 
@@ -33,8 +33,8 @@ def _emit(res: dict, as_json: bool, output: str | None) -> None:
 
 @bench.command("render")
 @click.option("--scenario", "names", multiple=True, default=("split", "forest"), show_default=True)
-@click.option("--sample", default=200, show_default=True, help="Random states per round.")
-@click.option("--rounds", default=3, show_default=True)
+@click.option("--sample", default=200, show_default=True, type=click.IntRange(min=1), help="Random states per round.")
+@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1))
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object keyed by scenario.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
 def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, as_json: bool, output: str | None) -> None:
@@ -63,9 +63,10 @@ def _plan_line(res: dict) -> str:
 @bench.command("plan")
 @click.option("--scenario", "name", default="split", show_default=True)
 @click.option("--start", default=0, show_default=True)
-@click.option("--rounds", default=3, show_default=True)
+@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1))
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+@input_errors(start="--start", rounds="--rounds")
 def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: str | None) -> None:
     """Wall time to plan a scenario with a cold and a warm oracle cache."""
     from ..bench import bench_plan
@@ -91,9 +92,9 @@ def _service_lines(res: dict) -> list[str]:
 
 @bench.command("service")
 @click.option("--scenario", "name", default="split", show_default=True)
-@click.option("--batch", default=256, show_default=True, help="Views per request.")
-@click.option("--batches", default=8, show_default=True, help="Requests per pass.")
-@click.option("--rounds", default=5, show_default=True, help="Interleaved warm rounds.")
+@click.option("--batch", default=256, show_default=True, type=click.IntRange(1, 4096), help="Views per request.")
+@click.option("--batches", default=8, show_default=True, type=click.IntRange(min=1), help="Requests per pass.")
+@click.option("--rounds", default=5, show_default=True, type=click.IntRange(min=1), help="Interleaved warm rounds.")
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
 def bench_service_cmd(name: str, batch: int, batches: int, rounds: int, as_json: bool, output: str | None) -> None:

@@ -2,7 +2,8 @@
 
 - :class:`Options`: the top-level ``--gl`` and ``--cache-dir``, read by the commands with
   :func:`options` and passed to the API as arguments (never through the environment);
-- :class:`Group`: a click group that prints package errors as ``error: ...`` and exits 2;
+- :class:`Group`: a click group that prints package errors, and files the OS refuses (an
+  unwritable ``--out``, ``-o /proc/x.png``), as ``error: ...`` and exits 2;
 - :func:`input_errors`: turns an API :class:`~greedy_perspectives.runs.InputError` into click's
   usage error for the option that names the argument (``Invalid value for --start: ...``);
 - :func:`install_logging`: the ``greedy_perspectives`` logger writes ``%(message)s`` lines to
@@ -54,6 +55,10 @@ class Group(click.Group):
             return super().invoke(ctx)
         except GreedyPerspectivesError as exc:
             click.echo(f"error: {exc}", err=True)
+            ctx.exit(2)
+        except OSError as exc:  # a file or folder the OS refuses: bad input, not a bug
+            where = f"{exc.filename}: " if exc.filename else ""
+            click.echo(f"error: cannot write or read {where}{exc.strerror or exc}", err=True)
             ctx.exit(2)
 
 

@@ -121,12 +121,17 @@ def _print_sweep(report: SweepReport, out: str) -> None:
 _SWEEP_OPTIONS = [
     click.option("--out", default="results", show_default=True, type=click.Path(file_okay=False),
                  help="Output folder (runs/, summary.csv, ...)."),
-    click.option("--workers", type=int, default=None, help="Worker processes (default: all cores)."),
+    click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes (default: all cores)."),
     click.option("--force", is_flag=True, help="Recompute runs that are already done."),
     click.option("--executor", type=click.Choice(list(EXECUTORS)), default="local", show_default=True,
                  help="local worker processes, or Ray actors (pip install 'greedy-perspectives[ray]')."),
     click.option("--address", default=None, help="Ray cluster address (with --executor ray; default: a local Ray)."),
 ]
+
+
+def _check_address(executor: str, address: str | None) -> None:
+    if address is not None and executor != "ray":
+        raise click.UsageError("--address is the Ray cluster's: give it with --executor ray")
 
 
 def _sweep_options(f: Callable[..., Any]) -> Callable[..., Any]:
@@ -143,10 +148,11 @@ def _sweep_options(f: Callable[..., Any]) -> Callable[..., Any]:
 @click.option("--compat", "compats", multiple=True, default=("paper",), show_default=True,
               type=click.Choice(list(COMPAT_MODES)), help="Repeat for several.")
 @_sweep_options
-@input_errors(starts="--start")
+@input_errors(starts="--start", scenarios="SCENARIOS")
 def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str, compats: tuple[str, ...],
               out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
     """Run planners x SCENARIOS x start configurations in parallel; resumable (finished runs are skipped)."""
+    _check_address(executor, address)
     o = options()
     report = _with_bar(lambda bar: sweep_scenarios(
         scenarios, planners, starts, compats, out=out, workers=workers, force=force, executor=executor,
@@ -167,6 +173,7 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
 def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
                   force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
+    _check_address(executor, address)
     o = options()
     bar = _ProgressBar()
 

@@ -92,7 +92,7 @@ def _view_lines(v: View) -> list[str]:
               help="Start configuration whose pose of ROBOT is used when neither --state nor --pose is given.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="PNG file to write.")
 @click.option("--scale", default=1.0, show_default=True, help="Image size relative to the render size.")
-@input_errors(robot="--robot", t="--t", state="--state", start="--start")
+@input_errors(robot="--robot", t="--t", state="--state", start="--start", scale="--scale")
 def render(scenario_path: str, robot: int, t: int, state: str | None, pose: str | None, start: int,
            output: str | None, scale: float) -> None:
     """Render ROBOT's first-person view at step T to a PNG and print the per-face densities."""

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from ..planners import PLANNERS
 from ..scenario import Scenario, load
-from .inputs import InputError, parse_starts
+from .inputs import InputError, check_distinct, parse_starts
 from .record import run_record, run_stem, write_run
 from .summary import write_summary
 from .sweep import SweepReport, sweep
@@ -60,6 +60,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
         ks: list[int | None] = [None]
     else:
         ks = list(parse_starts(starts, sc.n_starts))
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)  # an unwritable folder fails before planning (OSError)
     if on_start is not None:
         on_start(sc)
     from ..oracle import RewardOracle
@@ -91,7 +93,9 @@ def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequen
     ``starts`` other than ``all`` must exist in at least the scenario with the most starts;
     each scenario runs the ones it has."""
     specs = list(scenarios)
-    n_starts = max(load(s).n_starts for s in specs)
+    loaded = [load(s) for s in specs]
+    check_distinct([sc.name for sc in loaded], specs)
+    n_starts = max(sc.n_starts for sc in loaded)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, n_starts)
     tasks = make_tasks(specs, list(planners), ks, tuple(compats), group="sweep")
     report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,

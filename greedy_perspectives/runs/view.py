@@ -17,7 +17,8 @@ import numpy as np
 from ..camera import state_poses
 from ..rewards import view_reward
 from ..scenario import Scenario, load
-from .inputs import InputError, check_index
+from ..scenario.model import MAX_RENDER_SIDE
+from .inputs import InputError, check_index, check_scale
 
 __all__ = ["View", "render_view"]
 
@@ -59,7 +60,8 @@ def render_view(scenario: str | Scenario, robot: int = 0, t: int = 0, state: Seq
                 scale: float = 1.0, cache_dir: str | os.PathLike[str] | None | bool = None,
                 backend: str | None = None) -> View:
     """Render ``robot``'s view at step ``t``; with ``output``, write it as a PNG of the render size
-    times ``scale`` (at least 1 x 1 px). ``cache_dir``/``backend``: the oracle's options."""
+    times ``scale`` (finite, > 0, each side 1..MAX_RENDER_SIDE px, else an InputError).
+    ``cache_dir``/``backend``: the oracle's options."""
     from ..oracle import RewardOracle
     from ..render.image import write_png
 
@@ -74,11 +76,10 @@ def render_view(scenario: str | Scenario, robot: int = 0, t: int = 0, state: Seq
         st = _state(sc, robot, state, start)
         p = state_poses(sc.world, sc.motion.headings, st)
     camera = sc.robots[robot].camera
+    size = check_scale(scale, camera.render_size, MAX_RENDER_SIDE)  # checked before anything renders
     with RewardOracle(sc, cache_dir=cache_dir, backend=backend) as oracle:
         d = oracle.densities_at(robot, p, t)[0]
         if output:
-            w, h = camera.render_size
-            size = (max(1, round(w * scale)), max(1, round(h * scale)))
             # the plain render, as the render command always drew
             write_png(output, oracle.image(camera, p[0], t, size=size, inside="near-clip"))
         names = tuple(oracle.geometry.face_names)
