@@ -21,7 +21,7 @@ from fastapi.responses import Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from ..scenario.model import POSE_COLUMNS, STATE_COLUMNS
-from .limits import MAX_QUERIES
+from .limits import MAX_PRIOR_ROWS, MAX_QUERIES
 from .schema import _TAGS, RequestError
 
 __all__ = ["error_response", "validation_response", "HANDLERS"]
@@ -61,7 +61,10 @@ def validation_response(exc: RequestValidationError) -> Response:
         return error_response(404, "scenario", f"scenario: unknown scenario {err.get('input')!r}; loaded: "
                                                f"{(err.get('ctx') or {}).get('expected', '')}")
     path = _loc_path(loc)
-    if kind == "too_long" and loc and loc[-1] in ("views", "queries", "states", "poses", "prior"):
+    if kind == "too_long" and loc and loc[-1] == "prior":
+        limit = (err.get("ctx") or {}).get("max_length", MAX_PRIOR_ROWS)
+        return error_response(413, path, f"{path}: more than the limit of {limit} rows")
+    if kind == "too_long" and loc and loc[-1] in ("views", "queries", "states", "poses"):
         return error_response(413, path, f"{path}: more than the limit of {MAX_QUERIES} entries per request")
     msg = str(err.get("msg", "invalid"))
     named = path
@@ -83,10 +86,25 @@ async def _on_invalid(request: Request, exc: Exception) -> Response:
     return validation_response(exc)
 
 
+def _allowed(request: Request) -> str:
+    """The methods the routes matching ``request``'s path accept (RFC 9110: a 405 names them)."""
+    from starlette.routing import Match
+
+    methods: set[str] = set()
+    for route in request.app.routes:
+        match, _ = route.matches({**request.scope, "method": "GET"}) if hasattr(route, "matches") else (None, None)
+        if match is not None and match != Match.NONE:
+            methods |= set(getattr(route, "methods", None) or ())
+    return ", ".join(sorted(methods))
+
+
 async def _on_http_error(request: Request, exc: Exception) -> Response:
     assert isinstance(exc, StarletteHTTPException)
     field = "path" if exc.status_code in (404, 405) else "request"
-    return error_response(exc.status_code, field, f"{field}: {exc.detail}")
+    headers = dict(exc.headers or {})
+    if exc.status_code == 405 and "allow" not in {k.lower() for k in headers}:
+        headers["Allow"] = _allowed(request)
+    return error_response(exc.status_code, field, f"{field}: {exc.detail}", headers or None)
 
 
 async def _on_unexpected(request: Request, exc: Exception) -> Response:  # a bug: logged, never a crash

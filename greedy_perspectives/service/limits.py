@@ -23,6 +23,8 @@ __all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_PENDING_QUERIES
 
 #: views (rows plus query objects) in one request; more: 413. Bounds one request's memory and latency.
 MAX_QUERIES = 4096
+#: rows (time steps) of a view-reward request's prior coverage; more: 413. Far above any horizon.
+MAX_PRIOR_ROWS = 100_000
 #: bytes: a request body; more: 413. The body is read completely before parsing.
 MAX_BODY_BYTES = 4 * 1024 * 1024
 #: views queued for the worker over all requests; more: 503 (retry). Back-pressure, not unbounded memory.

@@ -16,7 +16,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, model_validator
 
 from ..scenario.model import DEFAULT_FAR, DEFAULT_NEAR, DEFAULT_RENDER_SCALE, Camera
-from .limits import MAX_BODY_BYTES, MAX_QUERIES, MAX_RENDER_SIDE
+from .limits import MAX_BODY_BYTES, MAX_PRIOR_ROWS, MAX_QUERIES, MAX_RENDER_SIDE
 
 __all__ = ["CameraSpec", "ViewGroup", "StateQuery", "PoseQuery", "Query", "DensitiesRequest", "ViewRewardRequest",
            "ImageRequest", "ErrorBody", "BinaryStates", "BinaryPoses", "RequestError", "ServiceBusy", "Seen"]
@@ -207,7 +207,7 @@ class ViewRewardRequest(BaseModel):
     model_config = ConfigDict(extra="forbid")
     views: list[ViewGroup] = Field(default_factory=list, max_length=MAX_QUERIES)
     prior: list[list[Annotated[float, Field(strict=True, allow_inf_nan=False, ge=0, le=1e30)]]] | None = (
-        Field(default=None, max_length=100_000))
+        Field(default=None, max_length=MAX_PRIOR_ROWS))
     format: Format = "json"
 
 
