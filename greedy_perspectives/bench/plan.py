@@ -22,6 +22,7 @@ import numpy as np
 from .. import scenario as scenario_mod
 from ..oracle import RewardOracle
 from ..planners import plan
+from ..runs.inputs import InputError, check_index
 from .common import Progress
 
 __all__ = ["AUTHORS_SPLIT_SECONDS", "AUTHORS_SPLIT_SOURCE", "bench_plan"]
@@ -60,6 +61,9 @@ def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential",
     plan equal to its cold one; ``warm_disk_misses``: the largest of any round). ``ValueError``
     if the rounds explored different numbers of states (planning is deterministic)."""
     sc = scenario_mod.load(name)
+    if rounds < 1:
+        raise InputError(f"rounds must be >= 1, got {rounds}", "rounds")
+    check_index(start, sc.n_starts, "start")
     runs = []
     for r in range(rounds):
         if progress:

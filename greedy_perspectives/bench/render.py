@@ -24,6 +24,7 @@ from .. import scenario as scenario_mod
 from ..camera import state_poses
 from ..geometry import SceneGeometry
 from ..render.renderer import Renderer
+from ..runs.inputs import InputError
 from ..scenario import Camera
 from .common import Progress, sample_states, timed
 
@@ -167,6 +168,9 @@ def bench_render(names: tuple[str, ...] = ("split", "forest"), sample: int = 200
     step 0 of each scenario in ``names``, interleaved over ``rounds``; plus a full sweep of one
     time step and the compute-shader reduction for comparison. Returns ``{name: record}``, and
     with ``sweep_steps`` > 0 also :func:`bench_sweeps`'s keys for the five paper scenarios."""
+    for what, v in (("sample", sample), ("rounds", rounds)):
+        if v < 1:
+            raise InputError(f"{what} must be >= 1, got {v}", what)
     res: dict = {name: _bench_one(name, sample, rounds, backend, progress) for name in names}
     if sweep_steps > 0:
         res.update(bench_sweeps(steps=sweep_steps, backend=backend, progress=progress))
