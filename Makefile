@@ -28,7 +28,7 @@ test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cor
 bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json
 
-demo: $(STAMP) ## Split, start configuration 0, the three planners, a mini report and figures (results/demo)
+demo: $(STAMP) ## Split, start configuration 0: 11 runs (both modes, round robin, the authors'-code deviations), a mini report and figures (results/demo)
 	$(BIN)/greedy-perspectives reproduce --only split --starts 0 --no-scaling --out results/demo
 
 reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)

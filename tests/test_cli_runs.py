@@ -81,15 +81,27 @@ def test_a_failed_run_is_reported_the_others_finish_and_the_exit_code_is_1(tmp_p
 
 
 @pytest.mark.slow
-def test_reproduce_narrowed_to_one_scenario_writes_the_report_and_tables(tmp_path, cache):
+def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_output(tmp_path, cache):
+    """The `make demo` command: progress lines without a terminal, a line per figure written and
+    none for the others, `report:` once, the whole command's wall time, one start too few to judge."""
     out = tmp_path / "rep"
-    r = CliRunner().invoke(cli, [*cache, "reproduce", "--only", "split", "--starts", "0", "--no-scaling",
-                                 "--no-figures", "--out", str(out), "--workers", "1"])
+    # --only: repeated and comma-separated, any case, duplicates once
+    r = CliRunner().invoke(cli, [*cache, "reproduce", "--only", "Split", "--only", "split,SPLIT", "--starts", "0",
+                                 "--no-scaling", "--out", str(out), "--workers", "1"])
     assert r.exit_code == 0, r.output
     assert r.stdout.splitlines()[-1] == f"report: {out / 'REPORT.md'}"
-    assert "report: " in r.stderr  # the report's progress, logged
+    assert r.output.count("REPORT.md") == 1  # "report: ..." once, not also in the log
+    assert re.search(r"^progress: 11/11 runs done, 0 failed, [\d a-z]+ elapsed, done$", r.stderr, re.M), r.stderr
+    figures = re.findall(r"^figure (\S+): (.*)$", r.stderr, re.M)
+    assert figures and all((out / path).is_file() for _, path in figures), figures
+    assert {name for name, _ in figures} >= {"scenarios", "results_normalised", "split_gif"}
+    assert not {"scaling", "large_gif", "forest_gif"} & {name for name, _ in figures}
     text = (out / "REPORT.md").read_text()
     assert "Table II" in text and "Split" in text
+    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s in all \(([\d.]+) s for the sweep;", text, re.M)
+    assert wall and float(wall[1]) > float(wall[2]), text[:1500]
+    assert "🔸 not enough runs to judge" in text and "(from 1 start(s); at least 3 needed)" in text
+    assert not re.search(r"^\| ❌ does not hold \|[^\n]*\| r_c: Split", text, re.M)  # r_c 0.0 from one start
     assert (out / "tables").is_dir() and list((out / "tables").glob("*.tex"))
     groups = {row["group"] for row in csv.DictReader(open(out / "summary.csv"))}
     assert groups == {"main", "quirks", "round-robin"}

@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
+import re
 
 import pytest
 
 from greedy_perspectives.runs import TIMING_COLUMNS, make_tasks, run_dir, sweep, write_summary
+from greedy_perspectives.runs.sweep import _duration
 
 pytestmark = [pytest.mark.gl, pytest.mark.slow]
 
@@ -62,3 +65,25 @@ def test_two_sweeps_with_two_workers_give_identical_results_apart_from_timing(tm
         assert path.read_bytes() == (run_dir(b) / path.name).read_bytes()
     # the spawned worker processes wrote the cache given as an argument (chunk names end in -<pid>-<n>)
     assert len({p.stem.split("-")[-2] for p in cache.rglob("*.gpc")}) >= 2
+
+
+def test_a_sweep_logs_progress_lines_with_done_total_failed_and_an_eta(tmp_path, caplog, scenario_copy):
+    folder, data, write = scenario_copy("split")
+    del data["formation"]  # the formation run fails
+    tasks = make_tasks([str(write())], ["formation", "sequential"], [0])
+    with caplog.at_level(logging.INFO, logger="greedy_perspectives.runs"):
+        report = sweep(tasks, tmp_path / "out", workers=1, cache_dir=tmp_path / "cache", log_every=0)
+    assert len(report.failed) == 1
+    lines = [r.getMessage() for r in caplog.records if r.getMessage().startswith("progress:")]
+    assert len(lines) == 2, lines
+    assert re.fullmatch(r"progress: 1/2 runs done, [01] failed, [\d a-z]+ elapsed, ETA [\d a-z]+", lines[0]), lines
+    assert re.fullmatch(r"progress: 2/2 runs done, 1 failed, [\d a-z]+ elapsed, done", lines[1]), lines
+    caplog.clear()
+    with caplog.at_level(logging.INFO, logger="greedy_perspectives.runs"):
+        sweep(tasks, tmp_path / "out2", workers=1, cache_dir=tmp_path / "cache", log_every=None)
+    assert not [r for r in caplog.records if r.getMessage().startswith("progress:")]
+
+
+@pytest.mark.parametrize("seconds,text", [(0.4, "0 s"), (59.4, "59 s"), (61, "1 min 01 s"), (3725, "1 h 02 min")])
+def test_progress_durations(seconds, text):
+    assert _duration(seconds) == text

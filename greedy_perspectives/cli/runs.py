@@ -3,8 +3,10 @@ format.
 
 ``plan`` prints a header, one row per run as it finishes (or one JSON object per run with
 ``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` show a
-progress bar with an ETA on stderr (not with ``-q``), then one summary line, and list failed runs
-on stderr (exit code 1 if any failed).
+progress bar with an ETA on stderr when it is a terminal, and otherwise (CI, nohup, a log file) a
+line ``progress: D/N runs done, F failed, ...`` every :data:`~..runs.sweep.PROGRESS_EVERY_S`
+seconds (neither with ``-q``), then one summary line, and list failed runs on stderr (exit code 1
+if any failed).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import json
 import logging
 import os
 import sys
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -21,7 +24,7 @@ import numpy as np
 
 from ..planners import COMPAT_MODES, PLANNERS
 from ..runs.api import plan_runs, reproduce, sweep_scenarios
-from ..runs.sweep import EXECUTORS, SweepReport
+from ..runs.sweep import EXECUTORS, PROGRESS_EVERY_S, SweepReport
 from ..scenario import Scenario
 from .common import input_errors, log, options
 
@@ -53,12 +56,15 @@ def _mean_row(records: list[dict]) -> str:
 @click.option("--start", "starts", default="0", show_default=True,
               help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
 @click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
-              help="authors-code reproduces the authors' code where it deviates from the paper; "
-                   "authors-stationary|camera|formation|averaging switch on one deviation alone.")
+              help="authors-code reproduces the authors' code where it deviates from the paper (the "
+                   "near-clip view from inside obstacles included); "
+                   + "|".join(m.removeprefix("authors-") if i else m for i, m in
+                              enumerate(c for c in COMPAT_MODES if c not in ("paper", "authors-code")))
+                   + " switch on one deviation alone (inside: the near-clip view).")
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
-@input_errors(starts="--start")
+@input_errors(starts="--start", out="--out")
 def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
 
@@ -82,13 +88,20 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
 
 class _ProgressBar:
     """A click progress bar with an ETA on stderr, made on the first report of a non-empty sweep
-    (``progress(done, total, stem)``); none when progress is not logged (``-q``)."""
+    (``progress(done, total, stem)``); none when progress is not logged (``-q``) or stderr is not
+    a terminal (then the sweep's progress lines stand in: :attr:`log_every`)."""
 
     def __init__(self) -> None:
         self.bar: Any = None
+        self.tty = sys.stderr.isatty()
+
+    @property
+    def log_every(self) -> float | None:
+        """The sweep's ``log_every``: no progress lines under a bar."""
+        return None if self.tty else PROGRESS_EVERY_S
 
     def __call__(self, done: int, total: int, stem: str) -> None:
-        if total == 0 or not logging.getLogger("greedy_perspectives").isEnabledFor(logging.INFO):
+        if total == 0 or not self.tty or not logging.getLogger("greedy_perspectives").isEnabledFor(logging.INFO):
             return
         if self.bar is None:
             self.bar = click.progressbar(length=total, label=f"{total} runs", show_eta=True, show_pos=True,
@@ -143,30 +156,33 @@ def _sweep_options(f: Callable[..., Any]) -> Callable[..., Any]:
 @click.option("--compat", "compats", multiple=True, default=("paper",), show_default=True,
               type=click.Choice(list(COMPAT_MODES)), help="Repeat for several.")
 @_sweep_options
-@input_errors(starts="--start")
+@input_errors(starts="--start", out="--out")
 def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str, compats: tuple[str, ...],
               out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
     """Run planners x SCENARIOS x start configurations in parallel; resumable (finished runs are skipped)."""
     o = options()
     report = _with_bar(lambda bar: sweep_scenarios(
         scenarios, planners, starts, compats, out=out, workers=workers, force=force, executor=executor,
-        address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar))
+        address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar, log_every=bar.log_every))
     _print_sweep(report, out)
     if not report.ok:
         sys.exit(1)
 
 
 @click.command("reproduce")
-@click.option("--only", default=None, help="Comma-separated scenarios (default: all five).")
+@click.option("--only", multiple=True, metavar="NAMES",
+              help="Scenarios, comma-separated or repeated, any case: --only split,merge or --only split "
+                   "--only merge (default: all five).")
 @click.option("--starts", "starts", default="all", show_default=True,
               help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @_sweep_options
-@input_errors(only="--only", starts="--start")
-def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
+@input_errors(only="--only", starts="--start", out="--out")
+def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
                   force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
+    started = time.perf_counter()
     o = options()
     bar = _ProgressBar()
 
@@ -175,10 +191,11 @@ def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: b
         _print_sweep(report, out)
 
     try:
-        report, path = reproduce(only.split(",") if only else None, starts, scaling=not no_scaling,
-                                 figures=not no_figures, out=out, workers=workers, force=force, executor=executor,
-                                 address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar,
-                                 on_swept=swept)
+        names = [n for part in only for n in part.split(",")] if only else None
+        report, path = reproduce(names, starts, scaling=not no_scaling, figures=not no_figures, out=out,
+                                 workers=workers, force=force, executor=executor, address=address, backend=o.gl,
+                                 cache_dir=o.cache_dir, progress=bar, on_swept=swept, log_every=bar.log_every,
+                                 started=started)
     finally:
         bar.close()
     click.echo(f"report: {path}")

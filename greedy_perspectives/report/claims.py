@@ -5,6 +5,11 @@ the Fig. "traj" verdict) and returns a :class:`Claim`: the verdict (``✅ holds`
 hold``, or ``⬜ not run`` when the runs it needs are missing), ours and the paper's numbers as text,
 and the criterion. The thresholds below are stated in the report beside the checklist.
 
+A comparison over start configurations (the Table II claims but "no collisions") that any of its
+cells backs with fewer than :data:`MIN_STARTS` starts is reported as ``🔸 not enough runs to
+judge`` by :func:`claims`, whatever its check found (a one-start demo says nothing about a mean
+over ten starts); the check's numbers stay in the row.
+
 Order (the checklist's rows): every per-mode claim in the authors-code mode, then in paper mode,
 then the scaling claims (paper mode only: the scaling runs are paper mode), then Fig. "traj" in
 both modes; within a phase, the order of :data:`CHECKS`.
@@ -25,7 +30,7 @@ from .tables import Cell, Table, table_ii_cells
 
 __all__ = ["Claim", "Evidence", "claims", "claims_table", "CHECKS", "HOLDS", "FAILS", "NOTRUN_MARK",
            "SIMILAR_PCT", "BARELY_PCT", "GAIN_TOL_PP", "LINEAR_R2", "SLOWS_FACTOR", "VIEW_FRACTION",
-           "traj_criterion"]
+           "traj_criterion", "MIN_STARTS", "TOO_FEW"]
 
 # Thresholds of the claims checklist (stated in the report).
 SIMILAR_PCT = 5.0  # "similar": every planner within +-5% of the formation
@@ -35,7 +40,10 @@ LINEAR_R2 = 0.95  # "nearly linear": R^2 of a straight-line fit of time vs robot
 SLOWS_FACTOR = 2.0  # "slows substantially": the first robot costs >= 2x the mean later increment
 VIEW_FRACTION = 0.005  # a robot "views" an actor when >= 0.5% of its image shows that actor
 
+MIN_STARTS = 3  # a claim about means over starts needs at least 3 starts in every cell it reads
+
 HOLDS, FAILS, NOTRUN_MARK = "✅ holds", "❌ does not hold", "⬜ not run"
+TOO_FEW = "🔸 not enough runs to judge"
 
 
 @dataclass
@@ -51,8 +59,8 @@ class Claim:
 
     @property
     def holds(self) -> bool | None:
-        """True / False, or None when not run."""
-        return None if self.status == NOTRUN_MARK else self.status == HOLDS
+        """True / False, or None when not run or not enough runs to judge."""
+        return None if self.status in (NOTRUN_MARK, TOO_FEW) else self.status == HOLDS
 
 
 @dataclass
@@ -290,15 +298,38 @@ CHECKS: tuple[tuple[tuple[str, ...], tuple[Callable[[Evidence], Claim], ...]], .
 )
 
 
+#: The claims about means over starts: claim key -> (scenarios, Table II columns) it reads.
+PER_START_CELLS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "gain": (paper.SEQ_VS_FORMATION_SCENARIOS, ("sequential",)),
+    "forest": (("forest",), ("sequential",)),
+    "similar": (paper.SIMILAR_SCENARIOS, ("sequential", "nocol")),
+    "constraints": (paper.SCENARIOS, ("sequential", "nocol")),
+    "collide": (paper.SCENARIOS, ("rc",)),
+}
+
+
+def _enough_starts(c: Claim, ev: Evidence) -> Claim:
+    """``c``, or ``c`` marked :data:`TOO_FEW` when a cell it reads has runs from < MIN_STARTS starts."""
+    if c.key not in PER_START_CELLS or c.holds is None:
+        return c
+    scenarios, cols = PER_START_CELLS[c.key]
+    ns = [ev.cells[(s, col)].n for s in scenarios for col in cols if ev.cells[(s, col)].ours is not None]
+    if not ns or min(ns) >= MIN_STARTS:
+        return c
+    return Claim(c.key, c.mode, TOO_FEW, f"{c.ours} (from {min(ns)} start(s); at least {MIN_STARTS} needed)",
+                 c.paper, c.criterion)
+
+
 def claims(data: ReportData, traj: dict[str, dict[str, Any]] | None = None) -> list[Claim]:
-    """The paper's claims, checked against our runs in each mode where they apply (:data:`CHECKS`).
+    """The paper's claims, checked against our runs in each mode where they apply (:data:`CHECKS`);
+    a claim about means over starts backed by fewer than :data:`MIN_STARTS` starts is :data:`TOO_FEW`.
     ``traj[mode]``: the :func:`~.rerender.split_views` result (or ``{"error": ...}``) of the mode."""
     rows = scaling_rows(data)
     out: list[Claim] = []
     for modes, checks in CHECKS:
         for mode in modes:
             ev = Evidence(data, mode, table_ii_cells(data, mode), rows, (traj or {}).get(mode))
-            out += [check(ev) for check in checks]
+            out += [_enough_starts(check(ev), ev) for check in checks]
     return out
 
 

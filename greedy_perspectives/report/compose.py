@@ -14,6 +14,7 @@ import datetime
 import os
 import platform
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -71,6 +72,7 @@ class Parts:
     sweep_seconds: float | None
     gl: dict[str, Any] | None
     command: str
+    command_seconds: float | None = None  # the whole command so far: sweep, report, tables, figures
     total_run_s: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -78,8 +80,14 @@ class Parts:
 
     @property
     def wall(self) -> str:
-        s = self.sweep_seconds
-        return NOT_RUN if s is None else f"{s:.1f} s ({s / 60:.1f} min)"
+        """The sweep's wall time and, when known, the whole command's (sweep, report and figures)."""
+        s, c = self.sweep_seconds, self.command_seconds
+        sweep = NOT_RUN if s is None else f"{_minutes(s)} for the sweep"
+        return sweep if c is None else f"{_minutes(c)} in all ({sweep}; the rest: report, tables and figures)"
+
+
+def _minutes(s: float) -> str:
+    return f"{s:.1f} s" if s < 60 else f"{s:.1f} s ({s / 60:.1f} min)"
 
 
 # ----------------------------------------------------------------------------------------------
@@ -128,7 +136,7 @@ def _header(p: Parts) -> list[str]:
             f"- **Date:** {now}",
             f"- **Machine:** {_machine()}" + (f"; OpenGL: {gl.get('renderer')} ({gl.get('backend')})" if gl else ""),
             f"- **Versions:** {_versions()}; run files written by version(s) {', '.join(versions) or NOT_RUN}",
-            f"- **Sweep wall time:** {p.wall}",
+            f"- **Wall time:** {p.wall}",
             "", HEADER_END, ""]
 
 
@@ -170,8 +178,8 @@ def _at_a_glance(p: Parts) -> list[str]:
     fails = [c for c in p.claims if c.holds is False]
     holds = [c for c in p.claims if c.holds]
     nr = [c for c in p.claims if c.holds is None]
-    L.append(f"- Claims: {len(holds)} hold, {len(fails)} do not hold, {len(nr)} not run/evaluated (checks over both "
-             "modes, see below).")
+    L.append(f"- Claims: {len(holds)} hold, {len(fails)} do not hold, {len(nr)} not run or not enough runs to judge "
+             "(checks over both modes, see below).")
     for c in fails:
         L.append(f"  - **Does not hold ({MODE_TITLES[c.mode]}):** {paper.CLAIMS[c.key]} Ours: {c.ours}.")
     return L + [""]
@@ -255,7 +263,7 @@ def _notes(p: Parts) -> list[str]:
 
 def _timing(p: Parts) -> list[str]:
     scaling = p.tables["scaling"]
-    return ["## Timing", "", f"- Sweep wall time (the whole `reproduce` sweep): {p.wall}.",
+    return ["## Timing", "", f"- Wall time: {p.wall}.",
             f"- Sum of the per-run planning times in the run files: {p.total_run_s:.1f} s.", "",
             f"### Scaling ({scaling_label(p.data)})", "",
             scaling.markdown() if scaling.rows else f"Scaling: {NOT_RUN}.", "", scaling_note(p.data), "",
@@ -344,12 +352,13 @@ def _tables(data: ReportData, scenarios: dict[str, Scenario], t2: dict[str, Tabl
 
 def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: float | None = None,
                  progress: Callable[[str], None] | None = None, command: str | None = None,
-                 backend: str | None = None) -> Path:
+                 backend: str | None = None, started: float | None = None) -> Path:
     """Write ``<out>/REPORT.md``, ``<out>/tables/*.tex`` and (if ``figures``) ``<out>/figures/``
     from the run files under ``<out>/runs``; returns the path of REPORT.md. ``sweep_seconds``: the
     sweep's wall time for the header; ``command``: the command line it names (default: this
     process's); ``progress``: called with a line per step; ``backend``: the GL backend of the
-    re-rendering (:class:`~.rerender.Rerenderer`; None: the renderer's default)."""
+    re-rendering (:class:`~.rerender.Rerenderer`; None: the renderer's default); ``started``: the
+    ``time.perf_counter()`` at which the command began, for the header's whole-command wall time."""
     out = Path(out)
     say = progress or (lambda m: None)
     data = load_report_data(out)
@@ -369,8 +378,8 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
     finally:
         rr.close()
     parts = Parts(data, scenarios, {t.key: t for t in tables}, {m: c for m, (_, c) in t2.items()}, cl, traj, made,
-                  sweep_seconds, gl, command or _command(out, figures))
+                  sweep_seconds, gl, command or _command(out, figures),
+                  None if started is None else time.perf_counter() - started)
     path = out / "REPORT.md"
     write_text_atomic(path, compose(parts))
-    say(f"report: {path}")
     return path

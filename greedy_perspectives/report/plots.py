@@ -123,9 +123,9 @@ def _animation(x: _Inputs, s: str) -> Path | None:
     if rec is None:
         return None
     sc = x.scenarios[s]
-    poses, cams, _ = plan_inputs(rec, sc)
+    poses, cams, names = plan_inputs(rec, sc)
     return x.F.plan_animation(sc, poses, cams, x.rr.views(sc), x.fig_dir / f"{s}_sequential.gif",
-                              title=f"{s.capitalize()}: Sequential, start {rec['start']} (paper mode)")
+                              title=f"{s.capitalize()}: Sequential, start {rec['start']} (paper mode)", names=names)
 
 
 def _figures(scenarios: dict[str, Scenario]) -> list[tuple[str, Callable[[_Inputs], Path | None]]]:
@@ -153,10 +153,11 @@ def make_figures(out: Path, data: ReportData, scenarios: dict[str, Scenario], re
     for name, fn in _figures(scenarios):
         if only is not None and name not in only:
             continue
-        progress(f"figure {name}")
         try:
             p = fn(x)
             made[name] = NOT_RUN if p is None else os.path.relpath(p, out).replace(os.sep, "/")
         except Exception as exc:  # a broken figure must not lose the report
             made[name] = f"failed: {type(exc).__name__}: {exc}"
+        if made[name] != NOT_RUN:  # a line per figure written (or failed), none for those without runs
+            progress(f"figure {name}: {made[name]}")
     return made

@@ -24,9 +24,9 @@ from pathlib import Path
 from ..planners import PLANNERS
 from ..scenario import Scenario, load
 from .inputs import InputError, parse_starts
-from .record import run_record, run_stem, write_run
+from .record import check_same_scenario, run_record, run_stem, scenario_digest, write_run
 from .summary import write_summary
-from .sweep import SweepReport, sweep
+from .sweep import PROGRESS_EVERY_S, SweepReport, sweep
 from .tasks import PAPER_SCENARIOS, make_tasks, reproduce_tasks
 from .worker import run_plan
 
@@ -60,6 +60,10 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
         ks: list[int | None] = [None]
     else:
         ks = list(parse_starts(starts, sc.n_starts))
+    if out is not None:  # refuse before planning to write over runs of another scenario of this name
+        digest = scenario_digest(sc)
+        for k in ks:
+            check_same_scenario(out, run_stem(sc.name, planner, k, compat), digest, str(sc.path))
     if on_start is not None:
         on_start(sc)
     from ..oracle import RewardOracle
@@ -85,17 +89,19 @@ def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequen
                     starts: str | Sequence[int] = "all", compats: Sequence[str] = ("paper",),
                     out: PathLike = "results", workers: int | None = None, force: bool = False,
                     executor: str = "local", address: str | None = None, backend: str | None = None,
-                    cache_dir: PathLike | None = None, progress: Progress | None = None) -> SweepReport:
+                    cache_dir: PathLike | None = None, progress: Progress | None = None,
+                    log_every: float | None = PROGRESS_EVERY_S) -> SweepReport:
     """Run ``planners`` x ``scenarios`` x ``starts`` x ``compats`` (group ``sweep``) into
     ``out/runs`` with :func:`~.sweep.sweep` (resumable) and write ``out/summary.csv``.
     ``starts`` other than ``all`` must exist in at least the scenario with the most starts;
-    each scenario runs the ones it has."""
+    each scenario runs the ones it has. ``log_every``: seconds between progress lines
+    (:func:`~.sweep.sweep`)."""
     specs = list(scenarios)
     n_starts = max(load(s).n_starts for s in specs)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, n_starts)
     tasks = make_tasks(specs, list(planners), ks, tuple(compats), group="sweep")
     report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,
-                   progress=progress, cache_dir=cache_dir, address=address)
+                   progress=progress, cache_dir=cache_dir, address=address, log_every=log_every)
     write_summary(out)
     return report
 
@@ -103,7 +109,7 @@ def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequen
 def _check_names(only: Sequence[str] | None) -> list[str] | None:
     if only is None:
         return None
-    names = [n.strip() for n in only if n.strip()]
+    names = list(dict.fromkeys(n.strip().lower() for n in only if n.strip()))  # any case, once each
     bad = [n for n in names if n not in PAPER_SCENARIOS]
     if bad:
         raise InputError(f"unknown scenario(s) {', '.join(bad)}; expected some of {', '.join(PAPER_SCENARIOS)}",
@@ -115,22 +121,26 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
               figures: bool = True, out: PathLike = "results", workers: int | None = None, force: bool = False,
               executor: str = "local", address: str | None = None, backend: str | None = None,
               cache_dir: PathLike | None = None, progress: Progress | None = None,
-              on_swept: Callable[[SweepReport], None] | None = None) -> tuple[SweepReport, Path]:
+              on_swept: Callable[[SweepReport], None] | None = None, log_every: float | None = PROGRESS_EVERY_S,
+              started: float | None = None) -> tuple[SweepReport, Path]:
     """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
     :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
     ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
-    (with ``figures``) ``figures/``. Returns the sweep's report and the path of REPORT.md."""
+    (with ``figures``) ``figures/``. Returns the sweep's report and the path of REPORT.md.
+    ``log_every``: seconds between the sweep's progress lines (:func:`~.sweep.sweep`); ``started``:
+    the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
+    whole-command wall time."""
     names = _check_names(only)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
     t0 = time.perf_counter()
     tasks = reproduce_tasks(names, ks, scaling=scaling)
     report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,
-                   progress=progress, cache_dir=cache_dir, address=address)
+                   progress=progress, cache_dir=cache_dir, address=address, log_every=log_every)
     write_summary(out)
     if on_swept is not None:
         on_swept(report)
     from ..report import write_report
 
-    path = write_report(out, figures=figures, sweep_seconds=time.perf_counter() - t0, progress=log.info,
-                        backend=backend)
+    path = write_report(out, figures=figures, sweep_seconds=report.seconds, progress=log.info,
+                        backend=backend, started=t0 if started is None else started)
     return report, path

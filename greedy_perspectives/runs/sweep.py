@@ -13,10 +13,17 @@ Every run writes its own files atomically, so a killed sweep resumes where it st
 not depend on the executor, the number of workers or the hand-out order (only the timing columns
 do). GL ``backend``, oracle ``cache_dir`` and the Ray ``address`` are arguments, passed on to every
 worker process; nothing is written to the environment.
+
+Progress: besides the ``progress`` callback (the CLI's bar on a terminal), a sweep logs a line
+``progress: D/N runs done, F failed, E elapsed, ETA T`` to the ``greedy_perspectives.runs`` logger
+at INFO every ``log_every`` seconds (and after the last run), so redirected output (CI, nohup, a
+log file) shows where a long sweep stands. The ETA is the mean time per finished run times the
+runs left; ``log_every=None`` turns the lines off.
 """
 
 from __future__ import annotations
 
+import logging
 import os
 import time
 from collections.abc import Callable, Iterator
@@ -29,10 +36,46 @@ from .record import run_dir
 from .tasks import Task, load_name, pending
 from .worker import close_worker, init_worker, run_in_worker
 
-__all__ = ["SweepReport", "sweep", "EXECUTORS"]
+__all__ = ["SweepReport", "sweep", "EXECUTORS", "PROGRESS_EVERY_S"]
 
 #: ``--executor`` values: worker processes on this machine, or Ray actors.
 EXECUTORS: tuple[str, ...] = ("local", *_DISTRIBUTED)
+
+#: Seconds between two progress lines of a sweep (``log_every``'s default): often enough to show a
+#: stalled sweep in a CI log, rarely enough that a 40-minute reproduction logs about 80 lines.
+PROGRESS_EVERY_S = 30.0
+
+log = logging.getLogger("greedy_perspectives.runs")
+
+
+def _duration(seconds: float) -> str:
+    """``42 s``, ``3 min 05 s``, ``2 h 07 min``."""
+    s = int(round(seconds))
+    if s < 60:
+        return f"{s} s"
+    if s < 3600:
+        return f"{s // 60} min {s % 60:02d} s"
+    return f"{s // 3600} h {s % 3600 // 60:02d} min"
+
+
+class _ProgressLog:
+    """Logs ``progress: D/N runs done, F failed, ...`` at most every ``every`` seconds and once
+    after the last run (``every=None``: never)."""
+
+    def __init__(self, total: int, every: float | None) -> None:
+        self.total, self.every = total, every
+        self.t0 = self.last = time.perf_counter()
+
+    def __call__(self, finished: int, failed: int) -> None:
+        now = time.perf_counter()
+        if self.every is None or (finished < self.total and now - self.last < self.every):
+            return
+        self.last = now
+        elapsed = now - self.t0
+        eta = elapsed / finished * (self.total - finished) if finished else float("nan")
+        left = "done" if finished == self.total else f"ETA {_duration(eta)}"
+        log.info("progress: %d/%d runs done, %d failed, %s elapsed, %s", finished, self.total, failed,
+                 _duration(elapsed), left)
 
 
 @dataclass
@@ -53,7 +96,8 @@ class SweepReport:
 def sweep(tasks: list[Task], out: str | os.PathLike[str], workers: int | None = None, force: bool = False,
           executor: str = "local", backend: str | None = None,
           progress: Callable[[int, int, str], None] | None = None,
-          cache_dir: str | os.PathLike[str] | None = None, address: str | None = None) -> SweepReport:
+          cache_dir: str | os.PathLike[str] | None = None, address: str | None = None,
+          log_every: float | None = PROGRESS_EVERY_S) -> SweepReport:
     """Run ``tasks`` in parallel worker processes, each owning its GL context; resumable.
 
     Runs whose JSON already exists under ``<out>/runs`` are skipped unless ``force``. Files are
@@ -61,7 +105,7 @@ def sweep(tasks: list[Task], out: str | os.PathLike[str], workers: int | None = 
     its error and the others go on. ``progress(done, total, stem)`` is called once with ``done``
     0 and then after every run. ``backend``/``cache_dir``: the workers' oracle options (``None``:
     the oracle's defaults); ``address``: the Ray cluster (``None``: ``$RAY_ADDRESS`` or a private
-    local Ray).
+    local Ray). ``log_every``: seconds between progress lines on the logger (module docstring).
     """
     t_start = time.perf_counter()
     folder = run_dir(out)
@@ -84,6 +128,7 @@ def sweep(tasks: list[Task], out: str | os.PathLike[str], workers: int | None = 
         else:
             results = run_distributed(executor, todo, str(folder), workers, backend, cache_dir=cache_dir,
                                       address=address)
+        lines = _ProgressLog(len(todo), log_every)
         for finished, (stem, error) in enumerate(results, 1):
             if error is None:
                 report.done.append(stem)
@@ -91,6 +136,7 @@ def sweep(tasks: list[Task], out: str | os.PathLike[str], workers: int | None = 
                 report.failed.append((stem, error))
             if progress:
                 progress(finished, len(todo), stem)
+            lines(finished, len(report.failed))
     report.seconds = time.perf_counter() - t_start
     return report
 
