@@ -30,3 +30,56 @@ def test_actor_footprints_are_filled_with_the_palettes_colours(split, tmp_path):
         px = np.asarray(im.convert("RGB")).reshape(-1, 3)
     for a in range(split.n_actors):  # opaque footprint patches: the exact 8-bit palette colour
         assert (px == ACTOR_RGB8[a]).all(axis=1).sum() > 20, a
+
+
+def _plan_result(sc, planner="formation", start=None):
+    """A synthetic plan on ``sc``: every robot on a straight line at the flight altitude."""
+    from greedy_perspectives.planners import PlanResult, RobotPlan
+
+    T = sc.horizon
+    robots = tuple(RobotPlan(r.name, r.camera, poses=np.column_stack([np.linspace(2 + i, 20, T), np.full(T, 3.0 + i),
+                                                                      np.full(T, 5.0), np.full(T, 7.17)]),
+                             densities=np.zeros((T, 1), np.float32)) for i, r in enumerate(sc.robots))
+    return PlanResult(sc.name, planner, start, "paper", robots, view_reward=np.ones(T), stationary_reward=0.0,
+                      timings={}, cache={}, info={})
+
+
+def _markers(ax):
+    return [(ln.get_marker(), ln.get_label()) for ln in ax.get_lines() if ln.get_marker() not in ("None", None, "")]
+
+
+def test_birdseye_explains_its_markers_outside_the_map_and_names_no_start_for_the_formation(split):
+    fig = F.birdseye(split, _plan_result(split))
+    ax = fig.axes[0]
+    assert ax.get_title() == "split: formation"  # no "start None"
+    leg = ax.get_legend()
+    labels = [t.get_text() for t in leg.get_texts()]
+    assert {"actor start", "actor end", "robot start", "robot heading, last step"} <= set(labels), labels
+    fig.canvas.draw()
+    box, axbox = leg.get_window_extent(), ax.get_window_extent()
+    assert box.y1 <= axbox.y0, "the legend covers none of the map"
+    F.canvas.plt.close(fig)
+    fig = F.birdseye(split, _plan_result(split, "sequential", 3))
+    assert fig.axes[0].get_title() == "split: sequential, start 3"
+    F.canvas.plt.close(fig)
+
+
+def test_actor_and_robot_markers_mean_the_same_in_every_map(split):
+    from greedy_perspectives.figures import views as V
+
+    result = _plan_result(split, "sequential", 0)
+    poses = [r.poses for r in result.robots]
+    cams = [r.camera for r in result.robots]
+    fig_b = F.birdseye(split, result)
+    fig_t, ax_t = F.canvas.plt.subplots()
+    V._plan_panel(ax_t, split, poses, cams, [r.name for r in result.robots], (2, 9, 14), None)
+    fig_a, ax_a, _ = V._animation_layout(len(poses), (200, 150), "t")
+    V._draw_frame(ax_a, split, poses, cams, 7)
+    for ax in (fig_b.axes[0], ax_t, ax_a):
+        got = _markers(ax)
+        starts = {tuple(ln.get_xydata()[0]) for ln in ax.get_lines() if ln.get_marker() == F.MARKERS["actor_start"]}
+        ends = {tuple(ln.get_xydata()[0]) for ln in ax.get_lines() if ln.get_marker() == F.MARKERS["actor_end"]}
+        assert starts == {tuple(a.trajectory[0, :2]) for a in split.actors}, (got, "circles are actor starts only")
+        assert ends == {tuple(a.trajectory[-1, :2]) for a in split.actors}, (got, "squares are actor ends only")
+    for f in (fig_b, fig_t, fig_a):
+        F.canvas.plt.close(f)

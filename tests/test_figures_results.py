@@ -53,3 +53,42 @@ def test_scaling_figure_from_scaling_runs_and_without_them_are_valid_pngs(result
     assert [r["robots"] for r in rows] == [1, 2]
     check_png(F.scaling_figure(rows, tmp_path / "scale.png"))
     check_png(F.scaling_figure([], tmp_path / "empty.png"))
+
+
+def _exact_colour_pixels(path: Path, hex_colour: str) -> int:
+    from PIL import Image
+
+    rgb = tuple(int(hex_colour[i:i + 2], 16) for i in (1, 3, 5))
+    with Image.open(path) as im:
+        px = np.asarray(im.convert("RGB")).reshape(-1, 3)
+    return int((px == rgb).all(axis=1).sum())
+
+
+def test_normalised_boxplots_with_one_start_show_each_start_in_the_planners_colour_and_say_so(tmp_path):
+    vals = {"paper": {"split": {"nocol": [0.81], "sequential": [0.81]}}}
+    path = F.normalised_boxplots(vals, tmp_path / "n1.png", ["split", "large"])
+    for planner in ("nocol", "sequential"):  # a dot per start, opaque: the planner's exact colour
+        assert _exact_colour_pixels(path, F.PLANNER_STYLE[planner][0]) > 20, planner
+    fig, ax = F.canvas.plt.subplots()
+    from greedy_perspectives.figures.results import _boxplot_panel
+
+    _boxplot_panel(ax, vals["paper"], ["split"], ("nocol", "sequential"), "t", None)
+    labels = ax.get_legend_handles_labels()[1]
+    assert "Sequential: one dot per start (n=1)" in labels and not ax.patches  # no box from one start
+    _boxplot_panel(ax, {"split": {"sequential": [0.8, 0.9, 1.0]}}, ["split"], ("sequential",), "t", None)
+    assert "Sequential: one dot per start (n=3); box: quartiles" in ax.get_legend_handles_labels()[1]
+    F.canvas.plt.close(fig)
+
+
+def test_a_line_identical_to_another_is_told_apart_by_its_marker_and_its_legend_entry():
+    from greedy_perspectives.figures.results import _series_panel
+
+    same = np.array([[1.0, 3.0, 2.0]])
+    fig, ax = F.canvas.plt.subplots()
+    _series_panel(ax, "split", {"nocol": same, "sequential": same.copy(), "formation": same + 1})
+    lines = {ln.get_label(): ln for ln in ax.get_lines()}
+    seq = "Sequential (= Seq. w/o inter-robot in Split)"
+    assert seq in lines, list(lines)
+    assert lines["Seq. w/o inter-robot"].get_marker() != lines[seq].get_marker()
+    assert "Formation" in lines  # not identical: no note
+    F.canvas.plt.close(fig)

@@ -44,3 +44,25 @@ def test_plan_animation_writes_a_small_gif_with_one_frame_per_step(split_run, sp
         w, h = im.size
         assert 300 <= w <= 2000 and 200 <= h <= 1200
         assert abs(im.info.get("duration", 0) - 125) <= 10  # 8 fps (GIF stores centiseconds)
+
+
+def test_the_animation_frame_has_a_legend_robot_names_and_the_step_number(split):
+    import numpy as np
+
+    from greedy_perspectives.figures import views as V
+
+    T = split.horizon
+    poses = [np.column_stack([np.full(T, 3.0 + i), np.linspace(2, 20, T), np.full(T, 5.0), np.zeros(T)])
+             for i in range(split.n_robots)]
+    cams = [r.camera for r in split.robots]
+    names = [r.name for r in split.robots]
+    fig, ax, vaxes = V._animation_layout(len(poses), (200, 150), "t")
+    V._label_views(vaxes, names)
+    V._animation_key(fig, split, names)
+    V._draw_frame(ax, split, poses, cams, 7)
+    assert ax.get_title() == "step 7 of 0..14  (t = 2.1 s)"
+    assert [a.get_title() for a in vaxes] == names
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[:len(split.actors) + len(names)] == [a.name for a in split.actors] + names
+    assert {"actor start", "actor end", "robot now", "camera field of view"} <= set(labels)
+    F.canvas.plt.close(fig)

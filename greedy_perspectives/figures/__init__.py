@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from .canvas import ACTOR_COLORS, PLANNER_STYLE, ROBOT_COLORS, Color, actor_color, robot_color, save
 from .maps import (
+           MARKERS,
            birdseye,
            draw_actor_shapes,
            draw_actors,
@@ -24,6 +25,7 @@ from .maps import (
            draw_map,
            draw_paths,
            draw_robots,
+           marker_key,
            scenario_maps,
 )
 from .results import normalised_boxplots, reward_over_time, scaling_figure
@@ -32,4 +34,4 @@ from .views import ImageSource, plan_animation, trajectory_views
 __all__ = ["birdseye", "save", "ACTOR_COLORS", "ROBOT_COLORS", "robot_color", "actor_color", "scenario_maps",
            "normalised_boxplots", "reward_over_time", "scaling_figure", "trajectory_views", "plan_animation",
            "draw_paths", "draw_frustum", "draw_actor_shapes", "draw_map", "draw_actors", "draw_robots",
-           "PLANNER_STYLE", "ImageSource", "Color"]
+           "PLANNER_STYLE", "ImageSource", "Color", "MARKERS", "marker_key"]

@@ -4,6 +4,11 @@ Coordinates are the world's: x right, y up, metres; yaw 0 looks along +y (a head
 camera wedge at yaw ``psi`` points along ``(-sin psi, cos psi)``). The height map is grey (darker
 is taller, hatched where it blocks the flight altitude); each actor has its palette colour, each
 robot :func:`~.canvas.robot_color`.
+
+Markers mean the same in every figure (:data:`MARKERS`, explained by :func:`marker_key`): an
+actor's start is a circle and its end a square, a robot's start a triangle, its heading at the
+last drawn step an arrow, its position at the current step of an animation a diamond; the marked
+times of Fig. "traj" use other shapes (``P``, ``X``, ``*``).
 """
 
 from __future__ import annotations
@@ -20,7 +25,40 @@ from ..scenario import Box, Camera, Scenario
 from .canvas import ACTOR_COLORS, ROBOT_COLORS, Color, actor_color, label, panel_grid, plt, robot_color, save
 
 __all__ = ["draw_map", "draw_actors", "draw_robots", "birdseye", "draw_actor_shapes", "draw_frustum",
-           "draw_paths", "scenario_maps"]
+           "draw_paths", "scenario_maps", "MARKERS", "marker_key", "draw_actor_ends"]
+
+#: The markers of every map (module docstring).
+MARKERS = {"actor_start": "o", "actor_end": "s", "robot_start": "^", "robot_now": "D"}
+
+
+def marker_key(robot_start: bool = True, heading: bool = False, now: bool = False, wedge: bool = False,
+               footprint: bool = False) -> list:
+    """Legend handles explaining the markers a figure uses (black, colour-free: the colours are
+    the actors' and robots' own entries)."""
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    h: list = [Line2D([], [], marker=MARKERS["actor_start"], color="k", mfc="w", ls="", label="actor start"),
+               Line2D([], [], marker=MARKERS["actor_end"], color="k", mfc="w", ls="", label="actor end")]
+    if footprint:
+        h.append(Patch(facecolor="#cccccc", edgecolor="k", label="actor now (footprint)"))
+    if robot_start:
+        h.append(Line2D([], [], marker=MARKERS["robot_start"], color="k", mfc="w", ls="", label="robot start"))
+    if heading:
+        h.append(Line2D([], [], marker=r"$\rightarrow$", color="k", ls="", ms=10, label="robot heading, last step"))
+    if now:
+        h.append(Line2D([], [], marker=MARKERS["robot_now"], color="k", mfc="w", ls="", label="robot now"))
+    if wedge:
+        h.append(Patch(facecolor="#bbbbbb", alpha=0.6, label="camera field of view"))
+    return h
+
+
+def draw_actor_ends(ax: Axes, scenario: Scenario, alpha: float = 1.0) -> None:
+    """Every actor's start (circle) and end (square) in its colour."""
+    for a, actor in enumerate(scenario.actors):
+        tr, c = actor.trajectory, actor_color(a)
+        ax.plot(tr[0, 0], tr[0, 1], MARKERS["actor_start"], color=c, ms=6, mec="k", mew=0.6, alpha=alpha, zorder=6)
+        ax.plot(tr[-1, 0], tr[-1, 1], MARKERS["actor_end"], color=c, ms=7, mec="k", mew=0.6, alpha=alpha, zorder=6)
 
 
 def draw_map(ax: Axes, scenario: Scenario) -> None:
@@ -51,8 +89,9 @@ def draw_actors(ax: Axes, scenario: Scenario, upto: int | None = None) -> None:
         tr = actor.trajectory if upto is None else actor.trajectory[:upto + 1]
         c = actor_color(a)
         ax.plot(tr[:, 0], tr[:, 1], "-", color=c, lw=2.2, alpha=0.9, label=actor.name)
-        ax.plot(tr[0, 0], tr[0, 1], "o", color=c, ms=6)
-        ax.plot(tr[-1, 0], tr[-1, 1], "s", color=c, ms=7, mec="k", mew=0.6)
+        # above the footprints (zorder 5), so the start shows where the footprint at t = 0 lies
+        ax.plot(tr[0, 0], tr[0, 1], MARKERS["actor_start"], color=c, ms=6, mec="k", mew=0.6, zorder=6)
+        ax.plot(tr[-1, 0], tr[-1, 1], MARKERS["actor_end"], color=c, ms=7, mec="k", mew=0.6, zorder=6)
 
 
 def draw_robots(ax: Axes, result: PlanResult, upto: int | None = None) -> None:
@@ -62,10 +101,18 @@ def draw_robots(ax: Axes, result: PlanResult, upto: int | None = None) -> None:
         p = r.poses if upto is None else r.poses[:upto + 1]
         c = ROBOT_COLORS[i % len(ROBOT_COLORS)]
         ax.plot(p[:, 0], p[:, 1], "--" if r.states is None else "-", color=c, lw=1.3, alpha=0.9, label=r.name)
-        ax.plot(p[0, 0], p[0, 1], "^", color=c, ms=6, mec="k", mew=0.5)
+        ax.plot(p[0, 0], p[0, 1], MARKERS["robot_start"], color=c, ms=6, mec="k", mew=0.5)
         yaw = p[-1, 3]
         ax.arrow(p[-1, 0], p[-1, 1], -0.9 * np.sin(yaw), 0.9 * np.cos(yaw), color=c, width=0.08,
                  head_width=0.45, length_includes_head=True)
+
+
+def _plan_title(scenario: Scenario, result: PlanResult | None) -> str:
+    if result is None:
+        return scenario.name
+    start = "" if result.start is None else f", start {result.start}"
+    compat = "" if result.compat == "paper" else f" ({result.compat})"
+    return f"{scenario.name}: {result.planner}{start}{compat}"
 
 
 def birdseye(scenario: Scenario, result: PlanResult | None = None, path: str | os.PathLike | None = None,
@@ -77,10 +124,12 @@ def birdseye(scenario: Scenario, result: PlanResult | None = None, path: str | o
     draw_actors(ax, scenario)
     if result is not None:
         draw_robots(ax, result)
-    ncol = 2 if result is not None and result.n_robots > 4 else 1
-    ax.legend(loc="upper right", fontsize=7, framealpha=0.8, ncol=ncol)
-    ax.set_title(title or (f"{scenario.name}" + (f": {result.planner}, start {result.start}" if result else "")),
-                 fontsize=10)
+    handles, _ = ax.get_legend_handles_labels()
+    handles += marker_key(robot_start=result is not None, heading=result is not None)
+    # below the map, so that it covers none of it
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.09), fontsize=7, framealpha=0.85,
+              ncol=min(5, max(3, (len(handles) + 1) // 2)))
+    ax.set_title(title or _plan_title(scenario, result), fontsize=10)
     if path is not None:
         return save(fig, path)
     return fig
@@ -127,7 +176,7 @@ def draw_paths(ax: Axes, poses: list[np.ndarray], names: list[str] | None = None
         c = robot_color(i, len(poses))
         ax.plot(p[:, 0], p[:, 1], "-", color=c, lw=lw, alpha=0.95, zorder=6,
                 label=None if names is None else names[i])
-        ax.plot(p[0, 0], p[0, 1], "^", color=c, ms=6, mec="k", mew=0.5, zorder=7)
+        ax.plot(p[0, 0], p[0, 1], MARKERS["robot_start"], color=c, ms=6, mec="k", mew=0.5, zorder=7)
         if arrows:
             yaw = p[-1, 3]
             ax.arrow(p[-1, 0], p[-1, 1], -0.9 * np.sin(yaw), 0.9 * np.cos(yaw), color=c, width=0.08,
@@ -141,7 +190,7 @@ def _map_panel(ax: Axes, sc: Scenario, starts: int | None) -> None:
     draw_actor_shapes(ax, sc, 0)
     if starts is not None and starts < sc.n_starts:
         p = sc.start_poses(starts)
-        ax.plot(p[:, 0], p[:, 1], "^", color="k", ms=5, mfc="w", mew=0.9, zorder=8,
+        ax.plot(p[:, 0], p[:, 1], MARKERS["robot_start"], color="k", ms=5, mfc="w", mew=0.9, zorder=8,
                 label=f"robot starts (config {starts})")
     ax.set_title(f"{label(sc.name)}: {sc.n_robots} robots, {sc.n_actors} actors, H={sc.horizon}", fontsize=9)
     ax.tick_params(labelsize=7)
@@ -156,12 +205,13 @@ def _map_legend(panels: list[Axes], spare: Axes | None, starts: int | None) -> N
 
     c0 = ACTOR_COLORS[0]
     h = [Line2D([], [], color=c0, lw=2.2, label="actor trajectory (one colour per actor)"),
-         Patch(facecolor=c0, edgecolor="k", label="actor footprint at t = 0 (start)"),
-         Line2D([], [], marker="s", color=c0, mec="k", ls="", label="actor at the last step"),
+         Patch(facecolor=c0, edgecolor="k", label="actor footprint at t = 0"),
+         *marker_key(robot_start=False),
          Patch(facecolor="#777777", edgecolor="#bbbbbb", hatch="////", label="blocks the flight altitude"),
          Patch(facecolor="#bbbbbb", label="lower obstacle (occludes only)")]
     if starts is not None:
-        h.append(Line2D([], [], marker="^", color="k", mfc="w", ls="", label=f"robot start (config {starts})"))
+        h.append(Line2D([], [], marker=MARKERS["robot_start"], color="k", mfc="w", ls="",
+                        label=f"robot start (config {starts})"))
     if spare is not None:
         spare.legend(handles=h, loc="center", fontsize=9, frameon=False)
     else:

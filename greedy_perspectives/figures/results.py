@@ -17,7 +17,7 @@ from matplotlib.axes import Axes
 
 from .canvas import PLANNER_STYLE, label, not_run, panel_grid, plt, save
 
-__all__ = ["normalised_boxplots", "reward_over_time", "scaling_figure"]
+__all__ = ["normalised_boxplots", "reward_over_time", "scaling_figure", "MIN_BOX_STARTS", "SERIES_STYLE"]
 
 
 def _offset(j: int, n: int, width: float) -> float:
@@ -25,9 +25,14 @@ def _offset(j: int, n: int, width: float) -> float:
     return (j - (n - 1) / 2) * width
 
 
+#: Fewest starts for a box (quartiles of fewer values say nothing); every start is also a dot.
+MIN_BOX_STARTS = 3
+
+
 def _boxplot_panel(ax: Axes, data: dict[str, dict[str, list[float]]], scenarios: list[str],
                    planners: tuple[str, ...], title: str, reference: dict[str, dict[str, float]] | None) -> None:
-    """One panel of :func:`normalised_boxplots`: ``data[scenario][planner]`` = normalised values."""
+    """One panel of :func:`normalised_boxplots`: ``data[scenario][planner]`` = normalised values,
+    each start a dot in the planner's colour, and a box over them from :data:`MIN_BOX_STARTS` starts."""
     width = 0.8 / len(planners)
     ax.axhline(1.0, color=PLANNER_STYLE["formation"][0], lw=1.2, ls="--", zorder=1)
     any_data = False
@@ -42,11 +47,20 @@ def _boxplot_panel(ax: Axes, data: dict[str, dict[str, list[float]]], scenarios:
         if not vals:
             continue
         any_data = True
-        bp = ax.boxplot(vals, positions=pos, widths=width * 0.8, patch_artist=True, manage_ticks=False,
-                        medianprops=dict(color="k", lw=1.2), flierprops=dict(ms=3, mfc=color, mec=color))
-        for box in bp["boxes"]:
-            box.set(facecolor=color, alpha=0.55, edgecolor=color)
-        ax.plot([], [], "s", color=color, alpha=0.7, label=name)
+        boxed = [(p, v) for p, v in zip(pos, vals) if len(v) >= MIN_BOX_STARTS]
+        if boxed:
+            bp = ax.boxplot([v for _, v in boxed], positions=[p for p, _ in boxed], widths=width * 0.8,
+                            patch_artist=True, manage_ticks=False, showfliers=False,
+                            medianprops=dict(color="k", lw=1.2))
+            for box in bp["boxes"]:
+                box.set(facecolor=color, alpha=0.35, edgecolor=color)
+        for p, v in zip(pos, vals):
+            jitter = np.linspace(-0.25, 0.25, len(v)) * width if len(v) > 1 else np.zeros(1)
+            ax.plot(p + jitter, v, "o", color=color, mec="k", mew=0.6, ms=5, zorder=5)
+        n = sorted({len(v) for v in vals})
+        starts = f"{n[0]}" if len(n) == 1 else f"{n[0]}–{n[-1]}"
+        ax.plot([], [], "o", color=color, mec="k", mew=0.6,
+                label=f"{name}: one dot per start (n={starts})" + ("; box: quartiles" if boxed else ""))
         if reference:
             rp = [i + _offset(j, len(planners), width) for i, s in enumerate(scenarios)
                   if planner in reference.get(s, {})]
@@ -96,6 +110,7 @@ def _series_panel(ax: Axes, name: str, data: dict[str, np.ndarray]) -> None:
     from matplotlib.ticker import MaxNLocator
 
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    drawn: dict[str, np.ndarray] = {}
     for planner in ("formation", "nocol", "sequential", "round-robin"):
         if planner not in data or len(data[planner]) == 0:
             continue
@@ -103,8 +118,12 @@ def _series_panel(ax: Axes, name: str, data: dict[str, np.ndarray]) -> None:
         color, lab = PLANNER_STYLE[planner]
         t = np.arange(a.shape[1])
         m, sd = a.mean(axis=0), a.std(axis=0)
-        ls = "--" if planner == "formation" else "-"
-        ax.plot(t, m, ls, color=color, lw=1.4, label=lab if a.shape[0] == 1 else f"{lab} (n={a.shape[0]})")
+        ls, marker, ms = SERIES_STYLE[planner]
+        same = [PLANNER_STYLE[p][1] for p, other in drawn.items() if np.array_equal(other, m)]
+        text = lab if a.shape[0] == 1 else f"{lab} (n={a.shape[0]})"
+        ax.plot(t, m, ls, color=color, lw=1.4, marker=marker, ms=ms, mfc="none", mew=1.1,
+                label=text + (f" (= {', '.join(same)} in {label(name)})" if same else ""))
+        drawn[planner] = m
         if a.shape[0] > 1:
             ax.fill_between(t, m - sd, m + sd, color=color, alpha=0.18, lw=0)
     if not data:
@@ -115,15 +134,27 @@ def _series_panel(ax: Axes, name: str, data: dict[str, np.ndarray]) -> None:
     ax.grid(alpha=0.3)
 
 
+#: Line style, marker and marker size of each planner in :func:`reward_over_time`: the markers
+#: differ, so a line drawn exactly over another (e.g. no collision to avoid: Sequential = w/o)
+#: still shows, and its legend entry says ``(= ... in <scenario>)``.
+SERIES_STYLE: dict[str, tuple[str, str | None, float]] = {
+    "formation": ("--", None, 0), "nocol": ("-", "o", 6.5), "sequential": ("-", "x", 5.0),
+    "round-robin": (":", "^", 4.0)}
+
+
+def _key(lab: str) -> str:
+    return lab.split(" (n=")[0].split(" (= ")[0]
+
+
 def _unique_legend(panels: list[Axes]) -> tuple[list[Any], list[str]]:
     """Legend handles and labels over ``panels``, one per planner (labels differing only in their
-    ``(n=...)`` suffix count once, the first seen wins)."""
+    ``(n=...)`` or ``(= ...)`` suffix count once, the first seen wins)."""
     handles: list[Any] = []
     labels: list[str] = []
     for ax in panels:
         for h, lab in zip(*ax.get_legend_handles_labels()):
-            key = lab.split(" (n=")[0]
-            if key not in [x.split(" (n=")[0] for x in labels]:
+            key = _key(lab)
+            if key not in [_key(x) for x in labels]:
                 handles.append(h)
                 labels.append(lab)
     return handles, labels
@@ -142,7 +173,7 @@ def reward_over_time(series: dict[str, dict[str, np.ndarray]], path: str | os.Pa
     handles, labels = _unique_legend(panels)
     if handles and spare is not None:
         spare.legend(handles, labels, loc="center", fontsize=9, frameon=False,
-                     title="mean ± std over start configurations")
+                     title="mean ± std over start configurations\n(markers tell coinciding lines apart)")
     elif handles:
         fig.legend(handles, labels, loc="lower center", ncol=len(handles), fontsize=8, frameon=False,
                    bbox_to_anchor=(0.5, -0.02))

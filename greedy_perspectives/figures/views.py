@@ -20,11 +20,20 @@ from matplotlib.figure import Figure
 from ..files import write_bytes_atomic
 from ..scenario import Camera, Scenario
 from .canvas import actor_color, label, not_run, plt, robot_color, save
-from .maps import draw_actor_shapes, draw_actors, draw_frustum, draw_map, draw_paths
+from .maps import (
+    MARKERS,
+    draw_actor_ends,
+    draw_actor_shapes,
+    draw_actors,
+    draw_frustum,
+    draw_map,
+    draw_paths,
+    marker_key,
+)
 
 __all__ = ["ImageSource", "trajectory_views", "plan_animation"]
 
-_MARKS = ["o", "s", "D", "P", "X"]  # one marker per time of trajectory_views
+_MARKS = ["P", "X", "*", "h", "v"]  # one marker per time of trajectory_views (none of maps.MARKERS)
 
 
 class ImageSource(Protocol):
@@ -61,9 +70,11 @@ def _plan_panel(ax: Axes, scenario: Scenario, poses: list[np.ndarray], cameras: 
         for a, actor in enumerate(scenario.actors):
             if t < len(actor.trajectory):
                 ax.plot(*actor.trajectory[t, :2], mark, color=actor_color(a), mec="k", mew=0.7, ms=7, zorder=9)
-        ax.plot([], [], mark, color="w", mec="k", label=f"t = {t}")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, framealpha=0.85,
-              ncol=min(6, n + scenario.n_actors + len(times)))
+        ax.plot([], [], mark, color="w", mec="k", ms=8, label=f"t = {t}")
+    handles, _ = ax.get_legend_handles_labels()
+    handles += marker_key(heading=True, wedge=True)
+    ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.08), fontsize=7, framealpha=0.85,
+              ncol=min(6, max(4, (len(handles) + 2) // 3)))
     ax.set_title(title or f"{label(scenario.name)}: joint plan", fontsize=10)
 
 
@@ -120,18 +131,18 @@ def _animation_layout(n: int, view_size: tuple[int, int], title: str) -> tuple[F
     cols = 1 if n <= 2 else 2 if n <= 4 else 3 if n <= 9 else 6
     rows = int(np.ceil(n / cols))
     M = 4.4  # bird's-eye panel, inches
-    ch = min(1.7 if n <= 4 else 1.15, (M - 0.1 * (rows - 1)) / rows)  # view height
+    ch = min(1.55 if n <= 4 else 1.05, (M - 0.3 * (rows - 1)) / rows)  # view height (a name above each)
     cw = ch * view_size[0] / view_size[1]
-    left, gap, top, bottom = 0.55, 0.35, 0.62, 0.45
+    left, gap, top, bottom = 0.55, 0.35, 0.62, 1.15  # the key below the map and the views
     W = left + M + gap + cols * cw + (cols - 1) * 0.08 + 0.15
     H = bottom + M + top
     fig = plt.figure(figsize=(W, H))
     ax = fig.add_axes((left / W, bottom / H, M / W, M / H))
-    y0 = bottom + M / 2 + (rows * ch + (rows - 1) * 0.1) / 2  # views centred on the map
+    y0 = bottom + M / 2 + (rows * ch + (rows - 1) * 0.3) / 2  # views centred on the map
     vaxes = []
     for i in range(n):
         r, c = divmod(i, cols)
-        a = fig.add_axes(((left + M + gap + c * (cw + 0.08)) / W, (y0 - (r + 1) * ch - r * 0.1) / H, cw / W, ch / H))
+        a = fig.add_axes(((left + M + gap + c * (cw + 0.08)) / W, (y0 - (r + 1) * ch - r * 0.3) / H, cw / W, ch / H))
         a.set_xticks([])
         a.set_yticks([])
         for sp in a.spines.values():
@@ -155,14 +166,36 @@ def _draw_frame(ax: Axes, scenario: Scenario, poses: list[np.ndarray], cameras: 
         tr = actor.trajectory
         ax.plot(tr[:, 0], tr[:, 1], "-", color=actor_color(a), lw=1, alpha=0.35)
         ax.plot(tr[:t + 1, 0], tr[:t + 1, 1], "-", color=actor_color(a), lw=2)
+    draw_actor_ends(ax, scenario, alpha=0.6)
     draw_actor_shapes(ax, scenario, t)
     for i, p in enumerate(poses):
         p = np.asarray(p)
         c = robot_color(i, n)
         ax.plot(p[:t + 1, 0], p[:t + 1, 1], "-", color=c, lw=1.2, zorder=6)
+        ax.plot(p[0, 0], p[0, 1], MARKERS["robot_start"], color=c, mec="k", mew=0.5, ms=5, zorder=7)
         draw_frustum(ax, p[t], cameras[i], c, length=5.0 if n > 9 else 6.0, alpha=0.25)
-        ax.plot(p[t, 0], p[t, 1], "o", color=c, mec="k", mew=0.6, ms=5, zorder=8)
-    ax.set_title(f"t = {t} / {scenario.horizon - 1}", fontsize=9)
+        ax.plot(p[t, 0], p[t, 1], MARKERS["robot_now"], color=c, mec="k", mew=0.6, ms=5, zorder=8)
+    dt = scenario.world.time_step
+    ax.set_title(f"step {t} of 0..{scenario.horizon - 1}  (t = {t * dt:.1f} s)", fontsize=10, fontweight="bold")
+
+
+def _label_views(vaxes: list[Axes], names: list[str]) -> None:
+    """Each view's robot name above it, in the robot's colour."""
+    n = len(names)
+    for i, (a, name) in enumerate(zip(vaxes, names)):
+        a.set_title(name, fontsize=7 if n > 4 else 8, color=robot_color(i, n), pad=2)
+
+
+def _animation_key(fig: Figure, scenario: Scenario, names: list[str]) -> None:
+    """The animation's legend, below the map and the views: actors, robots, the markers."""
+    from matplotlib.lines import Line2D
+
+    n = len(names)
+    h = [Line2D([], [], color=actor_color(a), lw=2, label=actor.name) for a, actor in enumerate(scenario.actors)]
+    h += [Line2D([], [], color=robot_color(i, n), lw=1.5, label=name) for i, name in enumerate(names)]
+    h += marker_key(now=True, wedge=True, footprint=True)
+    fig.legend(handles=h, loc="lower center", ncol=min(6, max(4, (len(h) + 2) // 3)), fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
 
 
 def _save_gif(anim: Any, fig: Figure, path: Path, fps: float, dpi: int) -> None:
@@ -182,17 +215,23 @@ def _save_gif(anim: Any, fig: Figure, path: Path, fps: float, dpi: int) -> None:
 
 def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list[Camera], renderer: ImageSource,
                    path: str | os.PathLike, fps: float = 4.0, title: str | None = None,
-                   view_size: tuple[int, int] | None = None, dpi: int = 80) -> Path:
+                   view_size: tuple[int, int] | None = None, dpi: int = 80,
+                   names: list[str] | None = None) -> Path:
     """Animated GIF of a plan at ``fps`` frames per second, one frame per time step of the
     horizon: bird's-eye view (map, actors, robots with 2-D camera frusta and their paths so far)
     beside every robot's first-person view of ``view_size`` = ``(width, height)`` px (default
     200 x 150, or 128 x 96 for teams over 4) rendered by ``renderer``. ``poses``: one ``(T, 4)``
-    array x, y, z, yaw per robot. Returns ``path``."""
+    array x, y, z, yaw per robot; ``names``: the robots' names (default ``robot 0``, ...), above
+    each view and in the legend below (actors, robots, the markers of :data:`~.maps.MARKERS`).
+    Each frame's title says the step and its time. Returns ``path``."""
     from matplotlib.animation import FuncAnimation
 
     n = len(poses)
+    names = names or [f"robot {i}" for i in range(n)]
     view_size = view_size or ((200, 150) if n <= 4 else (128, 96))
     fig, ax, vaxes = _animation_layout(n, view_size, title or f"{label(scenario.name)}")
+    _label_views(vaxes, names)
+    _animation_key(fig, scenario, names)
     blank = np.zeros((view_size[1], view_size[0], 3), dtype=np.uint8)
     ims = [a.imshow(blank, aspect="auto") for a in vaxes]
 
