@@ -6,11 +6,23 @@ import json
 import math
 
 import numpy as np
+import pytest
 
+import greedy_perspectives as gp
 from greedy_perspectives import __version__
 from greedy_perspectives.metrics import RunMetrics
 from greedy_perspectives.planners import PlanResult, RobotPlan
-from greedy_perspectives.runs.record import _clean, _csv_text, run_dir, run_record, run_stem, write_run
+from greedy_perspectives.runs.inputs import InputError
+from greedy_perspectives.runs.record import (
+    _clean,
+    _csv_text,
+    check_same_scenario,
+    run_dir,
+    run_record,
+    run_stem,
+    scenario_digest,
+    write_run,
+)
 
 
 def test_run_stems_name_scenario_planner_robots_start_and_a_non_paper_compat():
@@ -54,7 +66,7 @@ def test_run_record_holds_the_documented_keys_with_exact_values(split):
         "trajectories": [{"name": "robot0", "tilt": split.robots[0].camera.tilt,
                           "poses": [[0.5, 1.5, 5.0, 0.0], [1.5, 1.5, 5.0, 0.123456789]],  # rounded to 9 places
                           "states_explored": 7, "states": [[0, 1, 0], [1, 1, 0]], "stationary": [0]}],
-        "version": __version__,
+        "version": __version__, "scenario_digest": scenario_digest(split),
     }
 
 
@@ -76,3 +88,36 @@ def test_write_run_writes_the_json_and_csv_under_the_runs_stem(tmp_path, split):
     assert not list((tmp_path / "o").glob(".*.part"))
     js2, _ = write_run(tmp_path / "o", rec, result, stem="other")
     assert js2.name == "other.json"
+
+
+def test_the_yaw_is_written_in_0_to_2pi_and_yaws_in_range_keep_every_bit(split):
+    result, metrics = _plan(split)
+    r = result.robots[0]
+    formation_like = np.array([[0.5, 1.5, 5.0, 7.17], [1.5, 1.5, 5.0, -0.5]])
+    r = type(r)(r.name, r.camera, poses=formation_like, densities=r.densities, states=None, stationary=None,
+                states_explored=0)
+    result = type(result)("split", "formation", None, "paper", (r,), view_reward=result.view_reward,
+                          stationary_reward=0.0, timings=result.timings, cache=result.cache, info={})
+    rows = [line.split(",") for line in _csv_text(result).splitlines()[1:]]
+    assert [float(row[5]) for row in rows] == [7.17 - 2 * math.pi, 2 * math.pi - 0.5]
+    assert [p[3] for p in run_record(result, metrics, split)["trajectories"][0]["poses"]] == [
+        round(7.17 - 2 * math.pi, 9), round(2 * math.pi - 0.5, 9)]
+
+
+def test_a_copied_scenario_that_kept_the_name_cannot_overwrite_or_pass_for_the_real_runs(tmp_path, split,
+                                                                                           scenario_copy):
+    folder, data, write = scenario_copy("split")
+    same = scenario_digest(gp.load(write()))
+    assert same == scenario_digest(split)  # an unchanged copy (other path, same content) is the same scenario
+    data["planner"]["stationary_reward"] = 50.0
+    other = gp.load(write())
+    assert other.name == "split" and scenario_digest(other) != scenario_digest(split)
+    result, metrics = _plan(split)
+    write_run(tmp_path / "o", run_record(result, metrics, split), result)
+    assert check_same_scenario(tmp_path / "o", "split-sequential-0", scenario_digest(split), "split")
+    assert not check_same_scenario(tmp_path / "o", "split-sequential-1", scenario_digest(other), "copy")
+    with pytest.raises(InputError, match=r"split-sequential-0.json holds a run of another scenario with the same "
+                                         r"name \(scenario digest [0-9a-f]{12}; copy is [0-9a-f]{12}\): give the "
+                                         r"scenario its own name") as e:
+        check_same_scenario(tmp_path / "o", "split-sequential-0", scenario_digest(other), "copy")
+    assert e.value.param == "out"

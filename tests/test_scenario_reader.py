@@ -214,7 +214,18 @@ def test_height_map_not_an_array(scenario_copy):
     folder, data, write = scenario_copy()
     (folder / "map.npy").write_text("not numpy")
     p = write()
-    assert _error(p).startswith(f"{p}: world.height_map: cannot read {folder / 'map.npy'} as a .npy array")
+    assert _error(p).startswith(f"{p}: world.height_map: cannot read {folder / 'map.npy'}: a height map must be a "
+                                "NumPy .npy file (np.save of a 2-D array of heights in m, no pickled objects); "
+                                "numpy says: ")
+
+
+def test_a_height_map_given_as_a_png_names_the_accepted_format(scenario_copy):
+    folder, data, write = scenario_copy()
+    (folder / "map.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    data["world"]["height_map"] = "map.png"
+    p = write(data)
+    assert _error(p) == (f"{p}: world.height_map: cannot read {folder / 'map.png'}: a height map must be a NumPy "
+                         ".npy file (np.save of a 2-D array of heights in m, no pickled objects); it is a PNG image")
 
 
 def test_invalid_yaml_names_the_line(tmp_path):

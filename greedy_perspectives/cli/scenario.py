@@ -6,13 +6,14 @@ prints ``ok: ...`` per valid file and ``error: ...`` per invalid one, and exits 
 
 from __future__ import annotations
 
+import json
 import sys
 
 import click
 
 from .. import scenario as scenario_mod
 from ..errors import GreedyPerspectivesError
-from ..scenario.describe import describe, text_map
+from ..scenario.describe import describe, summary, text_map
 from .common import Group
 
 __all__ = ["scenario", "describe", "text_map"]
@@ -26,9 +27,11 @@ def scenario() -> None:
 @scenario.command("show")
 @click.argument("path")
 @click.option("--no-map", is_flag=True, help="Do not draw the text map.")
-def scenario_show(path: str, no_map: bool) -> None:
+@click.option("--json", "as_json", is_flag=True, help="Print the summary as one JSON object (no map).")
+def scenario_show(path: str, no_map: bool, as_json: bool) -> None:
     """Print a readable summary of the scenario PATH (a file, a folder or a shipped name)."""
-    click.echo(describe(scenario_mod.load(path), draw_map=not no_map))
+    sc = scenario_mod.load(path)
+    click.echo(json.dumps(summary(sc), sort_keys=True) if as_json else describe(sc, draw_map=not no_map))
 
 
 def _validated(sc: scenario_mod.Scenario) -> str:

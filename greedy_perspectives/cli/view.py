@@ -6,6 +6,7 @@ Each parses its options, calls one API function (:func:`greedy_perspectives.runs
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 
@@ -26,11 +27,23 @@ def _doctor_lines(r: DoctorReport) -> list[str]:
     return lines
 
 
+def _doctor_json(r: DoctorReport) -> dict:
+    return {"backends": [{"name": n, "ok": ok, "detail": what} for n, ok, what in r.backends],
+            "selected": r.selected, "self_test": r.self_test, "ok": r.ok,
+            "error": None if r.error is None else str(r.error),
+            "install_hint": None if r.any_backend else r.install_hint}
+
+
 @click.command("doctor")
 @click.option("--seconds", default=1.0, show_default=True, help="Length of the render self-test.")
-def doctor_cmd(seconds: float) -> None:
+@click.option("--json", "as_json", is_flag=True,
+              help="Print one JSON object (backends, selected, self_test, ok, error); same exit codes.")
+def doctor_cmd(seconds: float, as_json: bool) -> None:
     """Which OpenGL backends work here, the GL renderer, and a render self-test."""
     r = doctor(seconds, backend=options().gl)
+    if as_json:
+        click.echo(json.dumps(_doctor_json(r), sort_keys=True))
+        sys.exit(2 if not r.any_backend or r.error is not None or r.self_test is None else 0 if r.ok else 1)
     for line in _doctor_lines(r):
         click.echo(line)
     if not r.any_backend:
@@ -82,6 +95,16 @@ def _view_lines(v: View) -> list[str]:
     return lines
 
 
+def _view_json(v: View) -> dict:
+    d = v.densities
+    return {"scenario": v.scenario, "robot": v.robot, "tilt": v.tilt, "t": v.t,
+            "state": None if v.state is None else list(v.state), "pose": list(v.pose), "output": v.output,
+            "n_faces": len(d), "faces_seen": int((d > 0).sum()), "view_reward": v.view_reward,
+            "faces": [{"name": v.face_names[i], "area": float(v.face_areas[i]), "density": float(d[i])}
+                      for i in np.flatnonzero(d > 0)],
+            "warnings": list(v.warnings)}
+
+
 @click.command("render")
 @click.argument("scenario_path", metavar="SCENARIO")
 @click.option("--robot", default=0, show_default=True, help="Robot whose camera renders the view.")
@@ -92,15 +115,24 @@ def _view_lines(v: View) -> list[str]:
               help="Start configuration whose pose of ROBOT is used when neither --state nor --pose is given.")
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="PNG file to write.")
 @click.option("--scale", default=1.0, show_default=True, help="Image size relative to the render size.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object (the faces seen, warnings).")
 @input_errors(robot="--robot", t="--t", state="--state", start="--start")
 def render(scenario_path: str, robot: int, t: int, state: str | None, pose: str | None, start: int,
-           output: str | None, scale: float) -> None:
-    """Render ROBOT's first-person view at step T to a PNG and print the per-face densities."""
+           output: str | None, scale: float, as_json: bool) -> None:
+    """Render ROBOT's first-person view at step T to a PNG and print the per-face densities.
+
+    A camera off the map, below the ground or inside an obstacle is rendered all the same, with a
+    `warning:` line on stderr per reason (exit code 0)."""
     if state and pose:
         raise click.UsageError("give --state or --pose, not both")
     o = options()
     view = render_view(scenario_path, robot=robot, t=t, state=_parse_state(state) if state else None,
                        pose=parse_numbers(pose, 4, "x,y,z,yaw", "--pose") if pose else None, start=start,
                        output=output, scale=scale, cache_dir=o.cache_dir, backend=o.gl)
+    for w in view.warnings:
+        click.echo(f"warning: {w}", err=True)
+    if as_json:
+        click.echo(json.dumps(_view_json(view), sort_keys=True))
+        return
     for line in _view_lines(view):
         click.echo(line)

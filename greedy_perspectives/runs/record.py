@@ -6,12 +6,20 @@ into the JSON object documented in ``docs/cli.md`` (a stable interface: keys are
 :func:`write_run` writes that JSON and a per-step CSV atomically, the CSV first, so a run counts as
 done exactly when its JSON exists. Floats are written with ``repr`` (round-trip exact); non-finite
 floats become ``null``.
+
+The stem names the scenario by its ``name``, so two different scenarios with one name (a copied
+folder that kept ``name: split``) would share file names. Every record carries
+``scenario_digest`` (:func:`scenario_digest`: what the scenario holds, not where it lies or what
+it is called), and :func:`check_same_scenario` refuses to write over, or count as done, a run
+file whose digest differs (files of versions before the digest are taken as they are).
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import io
+import json
 import math
 import os
 from pathlib import Path
@@ -24,8 +32,42 @@ from ..files import write_json_atomic, write_text_atomic
 from ..metrics import RunMetrics
 from ..planners import PlanResult
 from ..scenario import Scenario
+from .inputs import InputError
 
-__all__ = ["run_stem", "run_record", "write_run", "run_dir"]
+__all__ = ["run_stem", "run_record", "write_run", "run_dir", "scenario_digest", "check_same_scenario"]
+
+
+def scenario_digest(sc: Scenario) -> str:
+    """12 hex digits of a SHA-256 over what ``sc`` holds (world, height map, actors with their
+    trajectories, robots, starts, planner and formation settings), not its name, text or files."""
+    from ..scenario.describe import summary
+
+    d = summary(sc)
+    for key in ("name", "description", "path", "starts_file"):
+        d.pop(key, None)
+    d["world"].pop("height_map_file", None)
+    h = hashlib.sha256(json.dumps(d, sort_keys=True).encode())
+    h.update(np.ascontiguousarray(sc.world.height_map, dtype=np.float64).tobytes())
+    for a in sc.actors:
+        h.update(np.ascontiguousarray(a.trajectory, dtype=np.float64).tobytes())
+    return h.hexdigest()[:12]
+
+
+def check_same_scenario(folder: str | os.PathLike[str], stem: str, digest: str, source: str) -> bool:
+    """Whether ``<folder>/<stem>.json`` exists; raises :class:`~.inputs.InputError` (param ``out``)
+    when it holds a run of another scenario of the same name (its ``scenario_digest`` differs)."""
+    path = Path(folder) / f"{stem}.json"
+    if not path.is_file():
+        return False
+    try:
+        theirs = json.loads(path.read_text()).get("scenario_digest")
+    except (OSError, ValueError, AttributeError):
+        return True  # unreadable: left to the report, which says so
+    if theirs is not None and theirs != digest:
+        raise InputError(f"{path} holds a run of another scenario with the same name (scenario digest {theirs}; "
+                         f"{source} is {digest}): give the scenario its own name (its `name:` key) or use "
+                         "another output folder", "out")
+    return True
 
 
 def run_stem(scenario: str, planner: str, start: int | None, compat: str, robots: int | None = None) -> str:
@@ -55,11 +97,21 @@ def _clean(x: Any) -> Any:
     return x
 
 
+def wrapped_poses(poses: np.ndarray) -> np.ndarray:
+    """``(H, 4) float64`` poses with yaw in ``[0, 2 pi)`` rad (the formation's come as ``ang + pi/2``
+    up to ``4 pi``); yaws already in range are returned bit for bit."""
+    out = np.array(poses, dtype=np.float64)
+    out[:, 3] = np.mod(out[:, 3], 2 * math.pi)
+    return out
+
+
 def _trajectories(result: PlanResult) -> list[dict]:
-    """Per robot: name, camera tilt (rad), poses (H x [x, y, z, yaw] in m, m, m, rad), states, flags."""
+    """Per robot: name, camera tilt (rad), poses (H x [x, y, z, yaw] in m, m, m, rad; yaw in
+    [0, 2 pi)), states, flags."""
     robots = []
     for r in result.robots:
-        entry: dict[str, Any] = {"name": r.name, "tilt": r.camera.tilt, "poses": np.round(r.poses, 9).tolist(),
+        entry: dict[str, Any] = {"name": r.name, "tilt": r.camera.tilt,
+                                 "poses": np.round(wrapped_poses(r.poses), 9).tolist(),
                                  "states_explored": int(r.states_explored)}
         if r.states is not None:
             entry["states"] = r.states.tolist()
@@ -93,12 +145,13 @@ def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> d
         "info": result.info,
         "trajectories": _trajectories(result),
         "version": __version__,
+        "scenario_digest": scenario_digest(scenario),
     }
     return _clean(rec)
 
 
 def _csv_text(result: PlanResult) -> str:
-    """Per-step CSV: t, R_v(t), and each robot's pose (and state) at t."""
+    """Per-step CSV: t, R_v(t), and each robot's pose (yaw in [0, 2 pi)) (and state) at t."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     head = ["t", "view_reward"]
@@ -107,10 +160,11 @@ def _csv_text(result: PlanResult) -> str:
         if r.states is not None:
             head += [f"{r.name}.{k}" for k in ("cx", "cy", "heading")]
     w.writerow(head)
+    poses = [wrapped_poses(r.poses) for r in result.robots]
     for t in range(result.horizon):
         row: list[Any] = [t, repr(float(result.view_reward[t]))]
-        for r in result.robots:
-            row += [repr(float(v)) for v in r.poses[t]]
+        for r, p in zip(result.robots, poses):
+            row += [repr(float(v)) for v in p[t]]
             if r.states is not None:
                 row += [int(v) for v in r.states[t]]
         w.writerow(row)

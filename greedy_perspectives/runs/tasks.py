@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 from ..scenario import load
 from ..scenario.catalog import PAPER_SCENARIOS
-from .record import run_dir, run_stem
+from .record import check_same_scenario, run_dir, run_stem, scenario_digest
 
 __all__ = ["Task", "make_tasks", "reproduce_tasks", "pending", "load_name", "PAPER_SCENARIOS"]
 
@@ -87,15 +87,19 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
 
 
 def pending(tasks: list[Task], out: str | os.PathLike[str], force: bool = False) -> tuple[list[Task], list[str]]:
-    """Tasks still to run (a run is done when its JSON exists) and the stems already done."""
-    names: dict[str, str] = {}
+    """Tasks still to run (a run is done when its JSON exists) and the stems already done. A run
+    file of another scenario with the same name raises :class:`~.inputs.InputError`
+    (:func:`~.record.check_same_scenario`), with ``force`` too: it would be overwritten."""
+    names: dict[str, tuple[str, str]] = {}
     todo, done = [], []
     folder = run_dir(out)
     for t in tasks:
         if t.scenario not in names:
-            names[t.scenario] = load_name(t.scenario)
-        stem = t.stem(names[t.scenario])
-        if not force and (folder / f"{stem}.json").is_file():
+            sc = load(t.scenario)
+            names[t.scenario] = (sc.name, scenario_digest(sc))
+        name, digest = names[t.scenario]
+        stem = t.stem(name)
+        if check_same_scenario(folder, stem, digest, t.scenario) and not force:
             done.append(stem)
         else:
             todo.append(t)

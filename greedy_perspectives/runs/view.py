@@ -4,6 +4,11 @@
 (cell x, cell y, heading index), a continuous ``pose`` (x, y, z in m, yaw in rad) or, with
 neither, by the robot's pose in start configuration ``start``. Bad indices raise
 :class:`~.inputs.InputError` naming the argument.
+
+A view that exists but cannot be what was meant (the camera off the map, below the ground, or
+inside an obstacle, where the paper's rule sees nothing) is still rendered, and
+:attr:`View.warnings` says why it is empty or odd; the ``render`` command prints them as
+``warning: ...`` lines on stderr and exits 0 (docs/cli.md).
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from ..rewards import view_reward
 from ..scenario import Scenario, load
 from .inputs import InputError, check_index
 
-__all__ = ["View", "render_view"]
+__all__ = ["View", "render_view", "pose_warnings"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -37,6 +42,7 @@ class View:
     densities: np.ndarray  # (n_faces,) float32 px/m^2
     view_reward: float  # sum_f sqrt(density_f)
     output: str | None  # the PNG written, if any
+    warnings: tuple[str, ...] = ()  # why the view cannot be what was meant (module docstring)
 
 
 def _state(sc: Scenario, robot: int, state: Sequence[int] | None, start: int) -> np.ndarray:
@@ -52,6 +58,24 @@ def _state(sc: Scenario, robot: int, state: Sequence[int] | None, start: int) ->
         raise InputError(f"state must have x in 0..{nx - 1}, y in 0..{ny - 1}, heading in "
                          f"0..{sc.motion.headings - 1}", "state")
     return st
+
+
+def pose_warnings(sc: Scenario, pose: Sequence[float]) -> tuple[str, ...]:
+    """Why a camera at ``pose`` (x, y, z in m, yaw in rad) cannot see the scene as meant: off the
+    map, below the ground, or inside an obstacle (its cell at least as tall as the camera)."""
+    x, y, z = (float(v) for v in pose[:3])
+    nx, ny = sc.world.shape
+    g = sc.world.grid_size
+    out = []
+    if not (0 <= x < nx * g and 0 <= y < ny * g):
+        out.append(f"the pose ({x:g}, {y:g}) m is off the map (x and y in 0..{nx * g:g} m x 0..{ny * g:g} m)")
+    if z < 0:
+        out.append(f"the camera is below the ground (z = {z:g} m)")
+    i, j = sc.world.cell_of(x, y)
+    if 0 <= i < nx and 0 <= j < ny and sc.world.height_map[i, j] >= z:
+        out.append(f"the camera is inside an obstacle: cell ({i}, {j}) is {sc.world.height_map[i, j]:g} m tall and "
+                   f"the camera is at z = {z:g} m (the paper's rule sees nothing from inside an obstacle)")
+    return tuple(out)
 
 
 def render_view(scenario: str | Scenario, robot: int = 0, t: int = 0, state: Sequence[int] | None = None,
@@ -87,5 +111,6 @@ def render_view(scenario: str | Scenario, robot: int = 0, t: int = 0, state: Seq
                 state=None if st is None else (int(st[0, 0]), int(st[0, 1]), int(st[0, 2])),
                 pose=(float(p[0, 0]), float(p[0, 1]), float(p[0, 2]), float(p[0, 3])), face_names=names,
                 face_areas=areas, densities=d,
-                view_reward=float(view_reward(d[None])), output=None if output is None else str(output))
+                view_reward=float(view_reward(d[None])), output=None if output is None else str(output),
+                warnings=pose_warnings(sc, p[0]))
 

@@ -6,17 +6,22 @@ function of the :class:`~.model.Scenario` (no rendering, no files read). In the 
 each cell is one character, later marks overwriting earlier ones: ``.`` free, ``+`` an obstacle that
 only occludes, ``#`` one that blocks flight, ``*`` an actor's path, ``a``/``A`` an actor's first/last
 pose, and the digit ``r % 10`` robot ``r``'s cell in start configuration 0.
+
+:func:`summary` is the same content as JSON-ready values (``scenario show --json``): plain dicts,
+lists, numbers and strings, units as in the scenario model (m, rad, s, px).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Any
 
 import numpy as np
 
 from .model import Scenario
 
-__all__ = ["describe", "text_map"]
+__all__ = ["describe", "text_map", "summary"]
 
 
 def describe(sc: Scenario, draw_map: bool = True) -> str:
@@ -121,3 +126,40 @@ def text_map(sc: Scenario) -> list[str]:
         out.append(f"  {j:>3} " + " ".join(grid[j]))
     out.append("      " + " ".join(str(i % 10) for i in range(nx)))
     return out
+
+
+def _plain(v: Any) -> Any:
+    """``v`` with dataclasses as dicts, numpy values as lists and numbers, tuples as lists."""
+    if dataclasses.is_dataclass(v) and not isinstance(v, type):
+        return {f.name: _plain(getattr(v, f.name)) for f in dataclasses.fields(v)}
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def summary(sc: Scenario) -> dict[str, Any]:
+    """What :func:`describe` prints, as JSON-ready values (``scenario show --json``)."""
+    w, m = sc.world, sc.motion
+    nx, ny = w.shape
+    hm = w.height_map
+    actors = [{"name": a.name, "shape": {"kind": a.shape.kind, **_plain(a.shape)},
+               "start": a.trajectory[0].tolist(), "end": a.trajectory[-1].tolist(),
+               "path_length": float(np.hypot(*np.diff(a.trajectory[:, :2], axis=0).T).sum())} for a in sc.actors]
+    robots = [{"name": r.name, "camera": {**_plain(r.camera), "render_size": list(r.camera.render_size)},
+               "start": _plain(r.start)} for r in sc.robots]
+    return {
+        "name": sc.name, "description": sc.description, "path": str(sc.path),
+        "world": {"nx": nx, "ny": ny, "grid_size": w.grid_size, "extent": [nx * w.grid_size, ny * w.grid_size],
+                  "flight_altitude": w.flight_altitude, "horizon": w.horizon, "time_step": w.time_step,
+                  "height_map_file": w.height_map_file, "obstacle_cells": int((hm > 0).sum()),
+                  "blocking_cells": int(w.blocked.sum()), "max_height": float(hm.max())},
+        "motion": {**_plain(m), "moves": len(m.translations(w.grid_size)),
+                   "heading_changes": sorted(int(k) for k in m.heading_changes())},
+        "actors": actors, "robots": robots, "starts_file": sc.starts_file,
+        "start_states": [sc.start_states(k).tolist() for k in range(sc.n_starts)],
+        "planner": _plain(sc.planner), "formation": _plain(sc.formation),
+    }

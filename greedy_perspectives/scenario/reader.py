@@ -203,6 +203,24 @@ def _camera(node: _Node) -> Camera:
     return cam
 
 
+#: File signatures of formats people give as a height map, for the error that names the accepted one.
+_SIGNATURES = ((b"\x89PNG", "a PNG image"), (b"\xff\xd8\xff", "a JPEG image"), (b"II*\x00", "a TIFF image"),
+               (b"MM\x00*", "a TIFF image"), (b"PK\x03\x04", "a zip archive (.npz?)"))
+
+
+def _not_npy(path: Path, exc: Exception) -> str:
+    """The error for a height map that ``np.load`` cannot read: the accepted format, and what it is."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(8)
+    except OSError:
+        head = b""
+    what = next((name for sig, name in _SIGNATURES if head.startswith(sig)), None)
+    found = f"it is {what}" if what else f"numpy says: {str(exc).splitlines()[0][:120]}"
+    return (f"cannot read {path}: a height map must be a NumPy .npy file (np.save of a 2-D array of heights "
+            f"in m, no pickled objects); {found}")
+
+
 def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
     rel = node.string("height_map")
     path = base / rel
@@ -212,7 +230,7 @@ def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
     try:
         hm = np.load(path, allow_pickle=False)
     except Exception as exc:  # numpy raises several types for unreadable files
-        raise ScenarioError(node.file, key, f"cannot read {path} as a .npy array ({exc})") from None
+        raise ScenarioError(node.file, key, _not_npy(path, exc)) from None
     if not isinstance(hm, np.ndarray) or hm.ndim != 2:
         shape = getattr(hm, "shape", None)
         raise ScenarioError(node.file, key, f"{path}: expected a 2-D array, got shape {shape}")
