@@ -58,7 +58,7 @@ class Problem:
     def _prior(self, starts: np.ndarray) -> np.ndarray:
         """Coverage ``(horizon, n_faces)`` of the other robots hovering at their start poses."""
         steps = np.arange(self.horizon)
-        views = [PoseViews(np.column_stack([np.repeat(starts[r][None], self.horizon, 0), steps]), camera=r)
+        views = [PoseViews(r, np.column_stack([np.repeat(starts[r][None], self.horizon, 0), steps]))
                  for r in self.others]
         if not views:
             n_faces = len(self.client.describe()["faces"])
@@ -90,12 +90,12 @@ class Problem:
     def gains(self, poses: np.ndarray, t: int) -> np.ndarray:
         """Gain of each pose ``(n, 4)`` alone at step ``t`` on top of the prior: one request."""
         rows = np.column_stack([poses, np.full(len(poses), t)])
-        return self.client.marginal_gain([PoseViews(rows, camera=self.robot)], self.prior)
+        return self.client.marginal_gain([PoseViews(self.robot, rows)], self.prior)
 
     def objective(self, plan: np.ndarray) -> float:
         """Marginal gain of the whole trajectory ``(horizon, 4)`` on top of the prior."""
         rows = np.column_stack([plan, np.arange(self.horizon)])
-        return self.client.view_reward([PoseViews(rows, camera=self.robot)], self.prior).marginal_gain
+        return self.client.view_reward([PoseViews(self.robot, rows)], self.prior).marginal_gain
 
 
 def greedy(p: Problem, rng: np.random.Generator, samples: int) -> np.ndarray:

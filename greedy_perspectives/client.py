@@ -51,6 +51,7 @@ from .wire import (
     decode_answer,
     decode_binary,
     decode_png,
+    rows_of,
     split_rows,
 )
 
@@ -376,9 +377,8 @@ class OracleClient:
         states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``. ``inside``: only
         ``"blind"`` (``ValueError`` otherwise)."""
         _check_inside(inside)
-        rows = np.asarray(states).reshape(-1, 4)
-        who: dict[str, Any] = {"robot": robot} if isinstance(robot, (int, np.integer)) else {"camera": robot}
-        return self._chunked(lambda s, e: StateViews(rows[s:e], **who), len(rows), scenario)
+        rows = rows_of(states, 4, "states", "x, y, heading, t")
+        return self._chunked(lambda s, e: StateViews(robot, rows[s:e]), len(rows), scenario)
 
     def densities_at(self, camera: CameraLike, poses: Any, t: int | None = None, inside: str = "blind",
                      scenario: str | None = None) -> np.ndarray:
@@ -386,8 +386,8 @@ class OracleClient:
         from poses ``(n, 4)`` x, y, z, yaw at step ``t`` (or ``(n, 5)`` rows with their own t):
         as ``RewardOracle.densities_at``. ``inside``: only ``"blind"`` (``ValueError`` otherwise)."""
         _check_inside(inside)
-        rows = PoseViews(poses, camera, t).array()  # (n, 5) x, y, z, yaw, t
-        return self._chunked(lambda s, e: PoseViews(rows[s:e], camera), len(rows), scenario)
+        rows = PoseViews(camera, poses, t).array()  # (n, 5) x, y, z, yaw, t
+        return self._chunked(lambda s, e: PoseViews(camera, rows[s:e]), len(rows), scenario)
 
     # -- rewards --------------------------------------------------------------------------------
 

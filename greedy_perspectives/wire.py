@@ -164,13 +164,52 @@ def camera_json(camera: CameraLike) -> Any:
 
 
 
-@dataclass(frozen=True)
-class StateViews:
-    """Views of ``robot`` (an index) or ``camera`` from discrete states ``(n, 4)`` x, y, heading, t."""
+def _is_camera(v: Any) -> bool:
+    """Whether ``v`` can name a camera (a robot index, a mapping or a Camera), not rows of views."""
+    if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        return True
+    return isinstance(v, Mapping) or (is_dataclass(v) and not isinstance(v, type))
 
+
+def rows_of(values: Any, width: int, name: str, what: str) -> np.ndarray:
+    """``values`` as an ``(n, width)`` array, else ``ValueError`` naming the argument ``name``
+    and the columns ``what`` (a single row of ``width`` values is one view)."""
+    a = np.asarray(values)
+    if a.ndim == 1 and a.size == width:
+        a = a[None]
+    if a.ndim != 2 or a.shape[1] != width:
+        raise ValueError(f"{name} must be (n, {width}) rows {what}; got shape {a.shape}")
+    return a
+
+
+def _order_error(cls: str, first: str, second: str, got: Any) -> TypeError:
+    return TypeError(f"{cls}({first}, {second}): the first argument is the {first} (a robot index, a Camera or "
+                     f"a mapping), as in OracleClient.densities(robot, states); got {type(got).__name__} "
+                     f"{np.asarray(got).shape if not isinstance(got, Mapping) else ''}".rstrip())
+
+
+@dataclass(frozen=True, init=False)
+class StateViews:
+    """Views of ``robot`` (an index, or a Camera/mapping) from discrete states ``(n, 4)`` x, y,
+    heading, t: ``StateViews(robot, states)``, the argument order of
+    ``OracleClient.densities(robot, states)``; ``StateViews(camera=c, states=s)`` names the camera."""
+
+    robot: int | None
     states: Any
-    robot: int | None = None
-    camera: CameraLike | None = None
+    camera: CameraLike | None
+
+    def __init__(self, robot: CameraLike | None = None, states: Any = None, *, camera: CameraLike | None = None):
+        if robot is not None and not _is_camera(robot):
+            raise _order_error("StateViews", "robot", "states", robot)
+        if robot is not None and not isinstance(robot, (int, np.integer)):
+            robot, camera = None, robot  # a Camera or a mapping given first
+        if (robot is None) == (camera is None):
+            raise TypeError("StateViews needs exactly one of robot (an index) and camera")
+        if states is None:
+            raise TypeError("StateViews needs states: (n, 4) rows x, y, heading, t")
+        object.__setattr__(self, "robot", robot)
+        object.__setattr__(self, "states", states)
+        object.__setattr__(self, "camera", camera)
 
     def to_json(self, binary: bool = False) -> dict[str, Any]:
         """The view group of a request: rows as a JSON array, or (``binary``) as base64 of
@@ -178,21 +217,31 @@ class StateViews:
         a = np.asarray(self.states)
         if a.size and not np.issubdtype(a.dtype, np.integer):
             raise ValueError(f"states must be integers x, y, heading, t; got dtype {a.dtype}")
-        rows = a.reshape(-1, 4)
+        rows = rows_of(a, 4, "states", "x, y, heading, t") if a.size else a.reshape(0, 4)
         who = {"robot": int(self.robot)} if self.robot is not None else {"camera": camera_json(self.camera)}
         if binary and (not rows.size or (rows.min() >= -2 ** 31 and rows.max() < 2 ** 31)):
             return {**who, "states": encode_array(rows, "int32")}
         return {**who, "states": np.ascontiguousarray(rows, dtype=np.int64)}
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, init=False)
 class PoseViews:
     """Views of ``camera`` (a robot index, a Camera or a mapping) from continuous poses ``(n, 5)``
-    x, y, z, yaw, t (or ``(n, 4)`` poses with one step ``t``)."""
+    x, y, z, yaw, t (or ``(n, 4)`` poses with one step ``t``): ``PoseViews(camera, poses, t)``, the
+    argument order of ``OracleClient.densities_at(camera, poses, t)``."""
 
+    camera: CameraLike
     poses: Any
-    camera: CameraLike = 0
-    t: int | None = None
+    t: int | None
+
+    def __init__(self, camera: CameraLike = 0, poses: Any = None, t: int | None = None):
+        if not _is_camera(camera):
+            raise _order_error("PoseViews", "camera", "poses", camera)
+        if poses is None:
+            raise TypeError("PoseViews needs poses: (n, 5) rows x, y, z, yaw, t, or (n, 4) with t")
+        object.__setattr__(self, "camera", camera)
+        object.__setattr__(self, "poses", poses)
+        object.__setattr__(self, "t", t)
 
     def array(self) -> np.ndarray:
         """``(n, 5) float64`` rows x, y, z, yaw, t (t checked to be integers)."""

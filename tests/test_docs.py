@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import re
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from greedy_perspectives import scenario as S
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
+README = Path(__file__).resolve().parents[1] / "README.md"
 
 
 def _example_blocks() -> tuple[str, str, str]:
@@ -35,3 +39,30 @@ def test_the_example_scenario_in_docs_loads(tmp_path, monkeypatch):
     assert sc.n_actors == 2 and {a.shape.kind for a in sc.actors} == {"box", "cylinder"}
     assert sc.n_robots == 2 and sc.robots[0].camera == sc.robots[1].camera
     assert sc.n_starts >= 1
+
+
+@pytest.mark.gl
+@pytest.mark.slow
+def test_the_readme_python_snippet_prints_the_per_robot_view_reward_that_plan_prints():
+    text = README.read_text()
+    snippet = re.search(r"From Python:\n\n```python\n(.*?)```", text, flags=re.S)[1]
+    ns: dict = {"__name__": "__readme__"}
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(snippet, "README.md", "exec"), ns)
+    per_robot, objective = (float(v) for v in out.getvalue().split())  # two numbers, no array
+    assert per_robot == ns["result"].per_robot_view_reward and objective == ns["result"].objective
+    assert 0 < per_robot < sum(ns["result"].view_reward)
+
+
+def test_the_lone_seven_metre_blocks_of_the_shipped_maps_are_documented_as_the_authors_data():
+    text = DOC.read_text()
+    para = text[text.index("**Lone 7 m blocks.**"):][:600]
+    assert "authors' `map.npy`" in para
+    for name in ("split", "corridor", "merge"):
+        hm = S.load(name).world.height_map
+        p = np.pad(hm, 1)
+        lone = [(i, j) for i, j in np.argwhere(hm > 0) if (p[i:i + 3, j:j + 3] > 0).sum() == 1]
+        assert len(lone) == 1 and hm[lone[0]] == 7.0, (name, lone)
+        i, j = lone[0]
+        assert re.search(rf"\({i}, {j}\) in [^.]*`{name}`", para), (name, lone)

@@ -90,7 +90,7 @@ def test_query_objects_mixing_discrete_and_continuous_views_answer_in_request_or
             x, y, z, yaw, t = rows[k]
             queries.append({"camera": 2, "x": x, "y": y, "z": z, "yaw": yaw, "t": int(t)})
             expected.append(reference["split"].densities_at(2, rows[k:k + 1, :4], int(t))[0])
-    views, got = server.client.query([StateViews(states, robot=3)], queries)
+    views, got = server.client.query([StateViews(3, states)], queries)
     assert np.array_equal(sup.bits(views[0]), sup.bits(reference["split"].densities(3, states)))
     assert np.array_equal(sup.bits(got), sup.bits(np.array(expected)))
 
@@ -102,7 +102,7 @@ def test_view_reward_and_marginal_gain_follow_the_paper_equations_on_the_oracle_
     team = sc.start_states(0)  # several robots at one time step
     team_states = [np.array([[*team[r], t0]]) for r in range(sc.n_robots)]
     rows = sup.poses_near_actors(sc, 10, seed=6)  # a whole trajectory of poses (steps may repeat)
-    views = [StateViews(s, robot=r) for r, s in enumerate(team_states)] + [PoseViews(rows, camera=1)]
+    views = [StateViews(r, s) for r, s in enumerate(team_states)] + [PoseViews(1, rows)]
     prior = np.random.default_rng(0).uniform(0, 5e4, (sc.horizon, oracle.n_faces))
     prior[:, ::3] = 0.0
 
@@ -192,7 +192,7 @@ def test_warm_discrete_states_are_answered_without_the_worker_queue_and_equal_th
     assert np.array_equal(sup.bits(first), sup.bits(ref)) and np.array_equal(sup.bits(again), sup.bits(ref))
     # a request with one unknown state goes to the worker, whole
     cold = Camera(focal=2400.0, width=4000, height=3000, tilt=1.33, render_scale=0.1)
-    views, _ = client.query([StateViews(states[:5], robot=3), StateViews(states[:5], camera=cold)])
+    views, _ = client.query([StateViews(3, states[:5]), StateViews(camera=cold, states=states[:5])])
     assert client.health()["worker"]["cached_jobs"] == after["cached_jobs"]
     assert np.array_equal(sup.bits(views[1]), sup.bits(reference["split"].densities(cold, states[:5])))
 

@@ -65,22 +65,39 @@ def test_rows_split_into_groups_then_the_rest_without_copies():
 
 def test_state_views_go_as_int32_base64_unless_a_value_needs_more_bits():
     rows = np.array([[15, 1, 0, 0], [3, 4, 7, 14]])
-    group = wire.StateViews(rows, robot=2).to_json(binary=True)
+    group = wire.StateViews(2, rows).to_json(binary=True)
     assert group["robot"] == 2 and np.array_equal(wire.decode_array(group["states"]), rows)
-    wide = wire.StateViews([[2 ** 40, 1, 0, 0]], robot=0).to_json(binary=True)
+    wide = wire.StateViews(0, [[2 ** 40, 1, 0, 0]]).to_json(binary=True)
     assert wide["states"].tolist() == [[2 ** 40, 1, 0, 0]]  # JSON, for the server to name
     with pytest.raises(ValueError, match="states must be integers"):
-        wire.StateViews([[1.5, 1, 0, 0]], robot=0).to_json()
+        wire.StateViews(0, [[1.5, 1, 0, 0]]).to_json()
 
 
 def test_pose_views_carry_t_as_an_integer_and_check_their_shape():
-    p = wire.PoseViews([[1.5, 2.5, 5.0, 0.25]], camera=1, t=3)
+    p = wire.PoseViews(1, [[1.5, 2.5, 5.0, 0.25]], t=3)
     assert p.rows() == [[1.5, 2.5, 5.0, 0.25, 3]] and isinstance(p.rows()[0][4], int)
     assert np.array_equal(wire.decode_array(p.to_json(binary=True)["poses"]), [[1.5, 2.5, 5.0, 0.25, 3.0]])
     with pytest.raises(ValueError, match="time step column must hold integers"):
-        wire.PoseViews([[1, 2, 5, 0, 0.5]]).array()
+        wire.PoseViews(0, [[1, 2, 5, 0, 0.5]]).array()
     with pytest.raises(ValueError, match=r"with t, poses must be \(n, 4\)"):
-        wire.PoseViews([[1, 2, 5, 0, 0]], t=0).array()
+        wire.PoseViews(0, [[1, 2, 5, 0, 0]], t=0).array()
+
+
+def test_view_groups_take_the_camera_first_as_the_client_calls_do_and_errors_name_the_argument():
+    one = wire.StateViews(0, [15, 1, 0, 0]).to_json()  # the example: one row, robot first
+    assert one["robot"] == 0 and one["states"].tolist() == [[15, 1, 0, 0]]
+    assert wire.StateViews(robot=1, states=[[15, 1, 0, 0]]).to_json()["robot"] == 1
+    cam = Camera(focal=2000.0, width=4000, height=3000, tilt=1.3)
+    assert wire.StateViews(cam, [[15, 1, 0, 0]]).to_json()["camera"]["focal"] == 2000.0
+    with pytest.raises(TypeError, match=r"StateViews\(robot, states\): the first argument is the robot .* "
+                                        r"got list \(1, 4\)"):
+        wire.StateViews([[15, 1, 0, 0]], 0)  # the old order
+    with pytest.raises(TypeError, match=r"PoseViews\(camera, poses\): the first argument is the camera"):
+        wire.PoseViews([[1.0, 2.0, 5.0, 0.0, 0]])
+    with pytest.raises(ValueError, match=r"states must be \(n, 4\) rows x, y, heading, t; got shape \(3,\)"):
+        wire.StateViews(0, [15, 1, 0]).to_json()
+    with pytest.raises(TypeError, match="exactly one of robot"):
+        wire.StateViews(0, [[15, 1, 0, 0]], camera=cam)
 
 
 def test_cameras_are_named_by_index_or_given_inline():

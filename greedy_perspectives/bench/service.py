@@ -125,7 +125,7 @@ class _Ends:
         c = self.clients[client]
         if kind == "states":
             return c.densities(self.robot, self.load.states[b])
-        return c.query([PoseViews(self.load.poses[b], self.robot)])[0][0]
+        return c.query([PoseViews(self.robot, self.load.poses[b])])[0][0]
 
     def pass_local(self, kind: str) -> None:
         """Every batch from the in-process oracle."""
