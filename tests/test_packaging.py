@@ -82,10 +82,33 @@ def dist(tmp_path_factory) -> dict[str, Path]:
     src = base / "src"
     shutil.copytree(ROOT, src, ignore=_SKIP)
     out = base / "out"
-    _run([sys.executable, "-m", "build", "--outdir", str(out), str(src)], cwd=base, env=_clean_env())
+    r = _run([sys.executable, "-m", "build", "--outdir", str(out), str(src)], cwd=base, env=_clean_env())
     wheels, sdists = list(out.glob("*.whl")), list(out.glob("*.tar.gz"))
     assert len(wheels) == 1 and len(sdists) == 1, list(out.iterdir())
-    return {"wheel": wheels[0], "sdist": sdists[0]}
+    (base / "build.log").write_text(r.stdout + r.stderr)
+    return {"wheel": wheels[0], "sdist": sdists[0], "log": base / "build.log"}
+
+
+def test_the_build_gives_no_licence_or_package_warning_and_ships_the_licence_and_examples(dist):
+    log = dist["log"].read_text()
+    assert "deprecated" not in log and "absent from the `packages`" not in log, log[-3000:]
+    meta = zipfile.ZipFile(dist["wheel"])
+    metadata = next(meta.read(n).decode() for n in meta.namelist() if n.endswith(".dist-info/METADATA"))
+    assert "License-Expression: BSD-3-Clause" in metadata and "License-File: LICENSE" in metadata
+    with tarfile.open(dist["sdist"]) as tar:
+        names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
+    assert {"LICENSE", "examples/sampling_planner.py", "examples/curl.sh"} <= names
+
+
+def test_every_package_of_the_tree_is_in_pyproject_packages():
+    tomllib = pytest.importorskip("tomllib", reason="tomllib is in the standard library from Python 3.11")
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "greedy_perspectives").rglob("__init__.py")}
+    found |= {"greedy_perspectives.shaders", "greedy_perspectives.scenarios"}
+    found |= {f"greedy_perspectives.scenarios.{d.name}" for d in (ROOT / "scenarios").iterdir()
+              if d.is_dir() and (d / "scenario.yaml").is_file()}
+    assert listed == found, (sorted(found - listed), sorted(listed - found))
+    assert (ROOT / "LICENSE").read_text().startswith("BSD 3-Clause License\n\nCopyright (c) ")
 
 
 @pytest.fixture(scope="module")
