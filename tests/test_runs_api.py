@@ -78,3 +78,10 @@ def test_doctor_with_a_forced_backend_that_cannot_work_here_reports_the_probe_an
     r = doctor(0.1, backend="glfw")  # no display on a headless machine
     assert [name for name, _, _ in r.backends] == ["egl", "osmesa", "glfw"] and r.any_backend
     assert r.error is not None and "glfw" in str(r.error) and r.self_test is None and not r.ok
+
+
+def test_reproduce_names_are_case_insensitive_and_counted_once():
+    from greedy_perspectives.runs.api import _check_names
+
+    assert _check_names(["Split", "split", " MERGE "]) == ["split", "merge"]
+    assert _check_names(None) is None

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import json
+
+import pytest
+
+from greedy_perspectives.runs.inputs import InputError
 from greedy_perspectives.runs.tasks import PAPER_SCENARIOS, Task, load_name, make_tasks, pending, reproduce_tasks
 
 
@@ -54,3 +59,16 @@ def test_pending_skips_runs_whose_json_exists_unless_forced(tmp_path):
     assert [t.start for t in todo] == [0] and done == ["split-sequential-1"]
     todo, done = pending(tasks, tmp_path, force=True)
     assert todo == tasks and done == []
+
+
+def test_pending_refuses_a_run_file_of_another_scenario_with_the_same_name(tmp_path):
+    runs = tmp_path / "runs"
+    runs.mkdir()
+    (runs / "split-sequential-0.json").write_text(json.dumps({"scenario_digest": "0123456789ab"}))
+    tasks = make_tasks(["split"], ["sequential"], [0, 1])
+    for force in (False, True):  # --force would overwrite it: refused too
+        with pytest.raises(InputError, match="holds a run of another scenario with the same name"):
+            pending(tasks, tmp_path, force=force)
+    (runs / "split-sequential-0.json").write_text(json.dumps({"scenario": "split"}))  # before digests: taken
+    todo, done = pending(tasks, tmp_path)
+    assert done == ["split-sequential-0"] and len(todo) == 1
