@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test bench demo reproduce wheel docker
+.PHONY: help install lint test bench demo reproduce wheel docker docker-context docker-smoke
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -41,7 +41,12 @@ wheel: $(STAMP) ## Build the wheel and sdist into dist/ (python -m build; shader
 	rm -f dist/greedy_perspectives-*
 	$(BIN)/python -m build --outdir dist .
 
-docker: wheel ## Build the headless Docker image (needs a Docker engine; IMAGE=, EXTRAS=service,ray adds Ray; docs/docker.md)
+docker-context: wheel
 	rm -rf dist/docker && mkdir -p dist/docker
 	cp docker/Dockerfile docker/install.sh dist/greedy_perspectives-*.whl dist/docker/
+
+docker: docker-context ## Build the headless Docker image (needs a Docker engine; IMAGE=, EXTRAS=service,ray adds Ray; docs/docker.md)
 	docker build -t $(IMAGE) --build-arg EXTRAS="$(EXTRAS)" dist/docker
+
+docker-smoke: docker-context ## Build the image (podman/buildah or docker) and run doctor and the demo in it; results/docker-smoke (docs/docker.md)
+	sh docker/smoke.sh dist/docker $(IMAGE) results/docker-smoke "$(EXTRAS)"

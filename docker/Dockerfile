@@ -17,8 +17,13 @@ COPY install.sh /opt/greedy-perspectives/install.sh
 RUN sh /opt/greedy-perspectives/install.sh apt \
  && sh /opt/greedy-perspectives/install.sh user gp 1000
 COPY *.whl /opt/greedy-perspectives/
-RUN PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 \
+# A CA bundle for pip behind a TLS-intercepting proxy, as a build secret: mounted for this step
+# only, never stored in a layer (`--secret id=ca,src=/etc/ssl/certs/ca-certificates.crt`; without
+# it pip uses its own certificates).
+RUN --mount=type=secret,id=ca,required=false \
+    PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1 CA_BUNDLE=/run/secrets/ca \
     sh /opt/greedy-perspectives/install.sh python /opt/venv /opt/greedy-perspectives/*.whl "$EXTRAS" \
+ && sh /opt/greedy-perspectives/install.sh slim /opt/venv \
  && rm /opt/greedy-perspectives/*.whl
 
 # EGL without a display; the oracle cache on the /cache volume; matplotlib's config in /tmp

@@ -6,7 +6,10 @@
 #                                           and its llvmpipe software rasteriser; no X server, no GPU
 #   install.sh user NAME [UID]              a non-root user NAME owning /results and /cache
 #   install.sh python VENV WHEEL [EXTRAS]   a virtual environment at VENV with WHEEL installed
-#                                           (EXTRAS: e.g. "ray"); $PYTHON picks the interpreter
+#                                           (EXTRAS: e.g. "ray"); $PYTHON picks the interpreter;
+#                                           $CA_BUNDLE, if that file exists, is pip's CA bundle
+#   install.sh slim VENV                    drop what a run never reads from VENV: the packages'
+#                                           test suites and pip's caches (about 40 MB)
 #
 # Environment the image sets for running (see docker/Dockerfile): EGL_PLATFORM=surfaceless,
 # GREEDY_PERSPECTIVES_CACHE=/cache, MPLCONFIGDIR=/tmp/matplotlib.
@@ -16,7 +19,7 @@ set -eu
 APT_PACKAGES="libegl1 libegl-mesa0 libgl1-mesa-dri libgl1"
 
 usage() {
-  sed -n '5,9p' "$0" >&2
+  sed -n '5,12p' "$0" >&2
   exit 2
 }
 
@@ -46,6 +49,9 @@ case "$cmd" in
     extras="${3:-}"
     [ -f "$wheel" ] || { echo "install.sh: no wheel at $wheel" >&2; exit 2; }
     "${PYTHON:-python3}" -m venv "$venv"
+    if [ -n "${CA_BUNDLE:-}" ] && [ -s "$CA_BUNDLE" ]; then
+      export PIP_CERT="$CA_BUNDLE"  # only for this step: the bundle stays outside the image
+    fi
     if [ -n "$extras" ]; then
       "$venv/bin/python" -m pip install -q "$wheel[$extras]"
     else
@@ -54,6 +60,15 @@ case "$cmd" in
     # fail the build here, not at the first run, if the package or its data did not install
     "$venv/bin/python" -c "import greedy_perspectives.scenario as s; print('installed greedy-perspectives', \
 __import__('greedy_perspectives').__version__, 'with scenarios', ', '.join(s.shipped_names()))"
+    ;;
+  slim)
+    [ $# -ge 1 ] || usage
+    site=$(find "$1/lib" -maxdepth 2 -name site-packages -type d)
+    # the test suites numpy, matplotlib & co. ship (never imported by a run), and stray caches
+    find "$site" -depth -type d -name tests -path '*/numpy/*' -exec rm -rf {} +
+    find "$site" -depth -type d -name tests -path '*/matplotlib/*' -exec rm -rf {} +
+    find "$site" -depth -type d -name tests -path '*/pandas/*' -exec rm -rf {} + 2>/dev/null || true
+    rm -rf /root/.cache/pip
     ;;
   *)
     usage

@@ -257,3 +257,21 @@ def test_docker_recipe_install_has_the_service_extra_and_serve_answers_health(in
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, proc.stderr.read()
+
+
+def test_the_ca_bundle_reaches_pip_as_a_build_secret_never_a_layer():
+    text = DOCKERFILE.read_text()
+    run_pip = next(block for block in text.split("\nRUN ")[1:] if "install.sh python" in block)
+    assert run_pip.startswith("--mount=type=secret,id=ca,required=false") and "CA_BUNDLE=/run/secrets/ca" in run_pip
+    assert not [ln for ln in text.splitlines() if ln.startswith(("COPY", "ADD")) and ".crt" in ln]
+    assert "PIP_CERT=\"$CA_BUNDLE\"" in INSTALL_SH.read_text()
+
+
+def test_install_slim_removes_only_the_bundled_test_suites(tmp_path):
+    site = tmp_path / "venv" / "lib" / "python3.11" / "site-packages"
+    for d in ("numpy/tests", "numpy/core/tests", "numpy/testing", "matplotlib/tests", "greedy_perspectives/x"):
+        (site / d).mkdir(parents=True)
+        (site / d / "f.py").write_text("")
+    _run(["sh", str(INSTALL_SH), "slim", str(tmp_path / "venv")], cwd=tmp_path, env=_clean_env())
+    left = sorted(str(p.relative_to(site)) for p in site.rglob("f.py"))
+    assert left == ["greedy_perspectives/x/f.py", "numpy/testing/f.py"]
