@@ -51,6 +51,7 @@ from .wire import (
     decode_answer,
     decode_binary,
     decode_png,
+    rows_of,
     split_rows,
 )
 
@@ -377,9 +378,8 @@ class OracleClient:
         ``"blind"`` (``ValueError`` otherwise). ``actors``: ``(n_actors, 3)`` x, y, theta drawn
         for every row instead of the trajectories (the service checks them: 422 naming the entry)."""
         _check_inside(inside)
-        rows = np.asarray(states).reshape(-1, 4)
-        who: dict[str, Any] = {"robot": robot} if isinstance(robot, (int, np.integer)) else {"camera": robot}
-        return self._chunked(lambda s, e: StateViews(rows[s:e], actors=actors, **who), len(rows), scenario)
+        rows = rows_of(states, 4, "states", "x, y, heading, t")
+        return self._chunked(lambda s, e: StateViews(robot, rows[s:e], actors=actors), len(rows), scenario)
 
     def densities_at(self, camera: CameraLike, poses: Any, t: int | None = None, inside: str = "blind",
                      scenario: str | None = None, actors: Any = None) -> np.ndarray:
@@ -388,8 +388,8 @@ class OracleClient:
         as ``RewardOracle.densities_at``. ``inside``: only ``"blind"`` (``ValueError`` otherwise).
         ``actors``: as for :meth:`densities`."""
         _check_inside(inside)
-        rows = PoseViews(poses, camera, t).array()  # (n, 5) x, y, z, yaw, t
-        return self._chunked(lambda s, e: PoseViews(rows[s:e], camera, actors=actors), len(rows), scenario)
+        rows = PoseViews(camera, poses, t).array()  # (n, 5) x, y, z, yaw, t
+        return self._chunked(lambda s, e: PoseViews(camera, rows[s:e], actors=actors), len(rows), scenario)
 
     # -- rewards --------------------------------------------------------------------------------
 

@@ -82,10 +82,33 @@ def dist(tmp_path_factory) -> dict[str, Path]:
     src = base / "src"
     shutil.copytree(ROOT, src, ignore=_SKIP)
     out = base / "out"
-    _run([sys.executable, "-m", "build", "--outdir", str(out), str(src)], cwd=base, env=_clean_env())
+    r = _run([sys.executable, "-m", "build", "--outdir", str(out), str(src)], cwd=base, env=_clean_env())
     wheels, sdists = list(out.glob("*.whl")), list(out.glob("*.tar.gz"))
     assert len(wheels) == 1 and len(sdists) == 1, list(out.iterdir())
-    return {"wheel": wheels[0], "sdist": sdists[0]}
+    (base / "build.log").write_text(r.stdout + r.stderr)
+    return {"wheel": wheels[0], "sdist": sdists[0], "log": base / "build.log"}
+
+
+def test_the_build_gives_no_licence_or_package_warning_and_ships_the_licence_and_examples(dist):
+    log = dist["log"].read_text()
+    assert "deprecated" not in log and "absent from the `packages`" not in log, log[-3000:]
+    meta = zipfile.ZipFile(dist["wheel"])
+    metadata = next(meta.read(n).decode() for n in meta.namelist() if n.endswith(".dist-info/METADATA"))
+    assert "License-Expression: BSD-3-Clause" in metadata and "License-File: LICENSE" in metadata
+    with tarfile.open(dist["sdist"]) as tar:
+        names = {n.split("/", 1)[1] for n in tar.getnames() if "/" in n}
+    assert {"LICENSE", "examples/sampling_planner.py", "examples/curl.sh"} <= names
+
+
+def test_every_package_of_the_tree_is_in_pyproject_packages():
+    tomllib = pytest.importorskip("tomllib", reason="tomllib is in the standard library from Python 3.11")
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(ROOT).parts) for p in (ROOT / "greedy_perspectives").rglob("__init__.py")}
+    found |= {"greedy_perspectives.shaders", "greedy_perspectives.scenarios"}
+    found |= {f"greedy_perspectives.scenarios.{d.name}" for d in (ROOT / "scenarios").iterdir()
+              if d.is_dir() and (d / "scenario.yaml").is_file()}
+    assert listed == found, (sorted(found - listed), sorted(listed - found))
+    assert (ROOT / "LICENSE").read_text().startswith("BSD 3-Clause License\n\nCopyright (c) ")
 
 
 @pytest.fixture(scope="module")
@@ -234,3 +257,21 @@ def test_docker_recipe_install_has_the_service_extra_and_serve_answers_health(in
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, proc.stderr.read()
+
+
+def test_the_ca_bundle_reaches_pip_as_a_build_secret_never_a_layer():
+    text = DOCKERFILE.read_text()
+    run_pip = next(block for block in text.split("\nRUN ")[1:] if "install.sh python" in block)
+    assert run_pip.startswith("--mount=type=secret,id=ca,required=false") and "CA_BUNDLE=/run/secrets/ca" in run_pip
+    assert not [ln for ln in text.splitlines() if ln.startswith(("COPY", "ADD")) and ".crt" in ln]
+    assert "PIP_CERT=\"$CA_BUNDLE\"" in INSTALL_SH.read_text()
+
+
+def test_install_slim_removes_only_the_bundled_test_suites(tmp_path):
+    site = tmp_path / "venv" / "lib" / "python3.11" / "site-packages"
+    for d in ("numpy/tests", "numpy/core/tests", "numpy/testing", "matplotlib/tests", "greedy_perspectives/x"):
+        (site / d).mkdir(parents=True)
+        (site / d / "f.py").write_text("")
+    _run(["sh", str(INSTALL_SH), "slim", str(tmp_path / "venv")], cwd=tmp_path, env=_clean_env())
+    left = sorted(str(p.relative_to(site)) for p in site.rglob("f.py"))
+    assert left == ["greedy_perspectives/x/f.py", "numpy/testing/f.py"]
