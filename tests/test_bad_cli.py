@@ -121,7 +121,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      usage("SCENARIOS", "scenario 'split' is given twice (split and {root}/scenarios/split); its runs would "
                         "overwrite each other")),
     ("sweep unknown planner", ["sweep", "split", "--planner", "greedy"], 2,
-     usage("'--planner'", "'greedy' is not one of 'sequential', 'nocol', 'round-robin', 'formation'.")),
+     usage("'--planner'", "'greedy' is not one of 'sequential', 'nocol', 'round-robin', 'formation', 'exact', "
+                          "'receding'.")),
     ("sweep unknown executor", ["sweep", "split", "--executor", "slurm"], 2,
      usage("'--executor'", "'slurm' is not one of 'local', 'ray'.")),
     ("sweep without scenarios", ["sweep"], 2, "Error: Missing argument 'SCENARIOS...'."),
@@ -131,7 +132,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("plan unknown scenario", ["plan", "nosuch"], 2,
      NOSUCH),
     ("plan unknown planner", ["plan", "split", "--planner", "x"], 2,
-     usage("'--planner'", "'x' is not one of 'sequential', 'nocol', 'round-robin', 'formation'.")),
+     usage("'--planner'", "'x' is not one of 'sequential', 'nocol', 'round-robin', 'formation', 'exact', 'receding'.")),
     ("render --robot 9", ["render", "split", "--robot", "9"], 2, usage("--robot", "robot must be in 0..3")),
     ("render --t 99", ["render", "split", "--t", "99"], 2, usage("--t", "t must be in 0..14")),
     ("render --start 99", ["render", "split", "--start", "99"], 2, usage("--start", "start must be in 0..9")),
@@ -149,7 +150,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      NOSUCH),
     ("unknown command", ["plann"], 2, "Error: No such command 'plann'. Did you mean 'plan'?"),
     ("unknown backend", ["--gl", "vulkan", "doctor"], 2,
-     usage("'--gl'", "'vulkan' is not one of 'auto', 'egl', 'osmesa', 'glfw'.")),
+     usage("'--gl'", "unknown OpenGL backend 'vulkan'; expected one of auto, egl, osmesa, glfw or egl:N")),
 ]
 
 

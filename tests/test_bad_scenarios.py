@@ -470,6 +470,6 @@ def test_validate_goes_on_past_each_bad_file_and_exits_2(tmp_path):
     r = CliRunner().invoke(cli, ["scenario", "validate", bad[0], "merge", bad[1], bad[2], "split"])
     assert r.exit_code == 2, r.output
     assert r.exception is None or isinstance(r.exception, SystemExit)
-    lines = r.output.splitlines()
+    lines = [ln for ln in r.output.splitlines() if not ln.startswith("warning:")]  # actor/obstacle overlaps
     assert [ln.split(":")[0] for ln in lines] == ["error", "ok", "error", "error", "ok"]
     assert "Traceback" not in r.output

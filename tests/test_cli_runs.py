@@ -91,7 +91,7 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     assert r.exit_code == 0, r.output
     assert r.stdout.splitlines()[-1] == f"report: {out / 'REPORT.md'}"
     assert r.output.count("REPORT.md") == 1  # "report: ..." once, not also in the log
-    assert re.search(r"^progress: 11/11 runs done, 0 failed, [\d a-z]+ elapsed, done$", r.stderr, re.M), r.stderr
+    assert re.search(r"^progress: 12/12 runs done, 0 failed, [\d a-z]+ elapsed, done$", r.stderr, re.M), r.stderr
     figures = re.findall(r"^figure (\S+): (.*)$", r.stderr, re.M)
     assert figures and all((out / path).is_file() for _, path in figures), figures
     assert {name for name, _ in figures} >= {"scenarios", "results_normalised", "split_gif"}

@@ -14,6 +14,7 @@ import pytest
 
 from greedy_perspectives import paper
 from greedy_perspectives.report import HEADER_END, NOT_RUN, write_report
+from greedy_perspectives.report.claims import MIN_STARTS, TOO_FEW
 from greedy_perspectives.runs import Task, reproduce_tasks
 from tests.report_support import swept
 
@@ -69,7 +70,7 @@ def test_write_report_returns_report_md_with_every_section(report, results):
                     "## Why our numbers differ from the published ones", "## Timing", "## Figures"):
         assert heading in md, heading
     head = md.split(HEADER_END)[0]
-    for item in ("Produced by", "Date", "Machine", "Versions", "Sweep wall time:** 12.5 s"):
+    for item in ("Produced by", "Date", "Machine", "Versions", "Wall time:** 12.5 s for the sweep"):
         assert item in head, item
 
 
@@ -195,7 +196,7 @@ def test_claims_checklist_marks_every_claim_holds_does_not_hold_or_not_run(repor
     lines = [ln for ln in tab.splitlines() if ln.startswith("| ") and not ln.startswith("| Verdict")]
     assert len(lines) == 2 * 6 + 3 + 2  # six claims in both modes, three scaling claims, Fig. traj in both
     for ln in lines:
-        assert re.match(r"\| (✅ holds|❌ does not hold|⬜ not run) \|", ln), ln
+        assert re.match(r"\| (✅ holds|❌ does not hold|⬜ not run|🔸 not enough runs to judge) \|", ln), ln
     # claims needing Merge/Corridor/Forest or the scaling runs are "not run" here
     gain = [ln for ln in lines if paper.CLAIMS["gain"] in ln]
     assert len(gain) == 2 and all("⬜ not run" in ln for ln in gain)
@@ -206,7 +207,8 @@ def test_claims_checklist_marks_every_claim_holds_does_not_hold_or_not_run(repor
                                      for r in runs(results, group="main", planner=p, compat=mode))
                     for p in ("sequential", "nocol"))
         ln = [x for x in lines if paper.CLAIMS["constraints"] in x and f"| {mode} mode |" in x][0]
-        expected = "✅ holds" if abs(seq / noc - 1) <= 0.02 else "❌ does not hold"
+        n = len(runs(results, group="main", planner="sequential", compat=mode))
+        expected = ("✅ holds" if abs(seq / noc - 1) <= 0.02 else "❌ does not hold") if n >= MIN_STARTS else TOO_FEW
         assert ln.startswith(f"| {expected} |")
         assert f"Split {100 * (seq / noc - 1):+.1f}%" in ln
     inter = sum(r["inter_robot_collisions"] for r in runs(results, planner="sequential", compat="paper", group="main"))
@@ -268,7 +270,7 @@ def test_tables_are_identical_between_two_calls_on_the_same_run_files(results, t
     assert first == second
     table_lines = lambda md: [ln for ln in md.split(HEADER_END)[1].splitlines() if ln.startswith("|")]  # noqa: E731
     assert table_lines(md1) == table_lines(md2)
-    body = lambda md: md.split(HEADER_END)[1].replace("99.0 s (1.6 min)", "1.0 s (0.0 min)")  # noqa: E731
+    body = lambda md: md.split(HEADER_END)[1].replace("99.0 s (1.6 min) for the sweep", "1.0 s for the sweep")  # noqa: E731
     assert body(md1) == body(md2)
 
 

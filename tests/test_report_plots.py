@@ -28,8 +28,7 @@ def _make(tmp_path: Path, runs: list[dict], scenarios: dict, only: set[str] | No
 def test_figures_without_runs_are_not_run_and_nothing_is_rendered(tmp_path, split):
     made, said, rr = _make(tmp_path, [], {"split": split}, PLOTS | {"split_trajectory", "split_gif"})
     assert made == {name: NOT_RUN for name in PLOTS | {"split_trajectory", "split_gif"}}
-    assert said == [f"figure {n}" for n in ("results_normalised", "reward_over_time_authors-code",
-                                             "reward_over_time_paper", "scaling", "split_trajectory", "split_gif")]
+    assert said == []  # a line only for a figure written (issue 11: none for the ones not made)
     assert rr.gl_info is None and not list((tmp_path / "figures").iterdir())
 
 
