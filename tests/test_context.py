@@ -4,6 +4,7 @@ time. Tests that make a context are marked ``gl``; the error paths that make non
 
 from __future__ import annotations
 
+import ctypes.util
 import re
 import struct
 
@@ -28,6 +29,15 @@ def no_display(monkeypatch):
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
 
 
+#: OSMesa is an optional backend (Debian's libosmesa6; Mesa >= 25.1 no longer ships it): its tests
+#: run where the library is installed (tools/system-deps.sh installs it where Debian has it) and
+#: skip, saying so, where it is not.
+HAS_OSMESA = ctypes.util.find_library("OSMesa") is not None
+needs_osmesa = pytest.mark.skipif(not HAS_OSMESA, reason="libOSMesa is not installed (optional backend: "
+                                  "apt-get install libosmesa6, or sh tools/system-deps.sh)")
+OSMESA = pytest.param("osmesa", marks=needs_osmesa)
+
+
 @pytest.fixture(autouse=True)
 def isolated_env(monkeypatch, tmp_path):
     # the CLI's --gl / --cache-dir write os.environ; monkeypatch restores whatever changes here
@@ -36,7 +46,7 @@ def isolated_env(monkeypatch, tmp_path):
 
 
 @pytest.mark.gl
-@pytest.mark.parametrize("backend", ["egl", "osmesa"])
+@pytest.mark.parametrize("backend", ["egl", OSMESA])
 def test_backend_creates_a_working_llvmpipe_context(backend):
     gl = create_context(backend)
     try:
@@ -55,6 +65,7 @@ def test_backend_creates_a_working_llvmpipe_context(backend):
 
 
 @pytest.mark.gl
+@needs_osmesa
 def test_osmesa_renderer_counts_equal_egl_renderer_counts(split):
     sc = split
     geo = SceneGeometry.from_scenario(sc)
@@ -96,7 +107,7 @@ def test_glfw_without_display_lists_the_attempt_and_the_packages(no_display):
 def test_environment_variable_selects_the_backend(monkeypatch, no_display, split):
     sc = split
     geo = SceneGeometry.from_scenario(sc)
-    for backend in ("osmesa", "egl"):
+    for backend in (("osmesa", "egl") if HAS_OSMESA else ("egl",)):
         monkeypatch.setenv("GREEDY_PERSPECTIVES_GL", backend)
         gl = create_context()
         assert gl.backend == backend
@@ -129,7 +140,7 @@ def test_driver_strings_are_read_while_the_new_context_is_current(split):
     # later, with no context current (another was made, then released), it would be empty
     a = create_context("egl")
     try:
-        b = create_context("osmesa")
+        b = create_context("osmesa" if HAS_OSMESA else "egl")  # any second context
         b.release()
         assert "llvmpipe" in a.renderer and "Mesa" in a.version
     finally:
@@ -152,7 +163,10 @@ def test_doctor_lists_backends_and_passes_its_self_test():
     assert r.exit_code == 0, r.output
     out = r.stdout
     assert re.search(r"^\s+egl\s+ok\s+llvmpipe", out, re.M)
-    assert re.search(r"^\s+osmesa\s+ok\s+llvmpipe", out, re.M)
+    if HAS_OSMESA:
+        assert re.search(r"^\s+osmesa\s+ok\s+llvmpipe", out, re.M)
+    else:  # listed, with the reason it is unavailable
+        assert re.search(r"^\s+osmesa\s+no\s+.*libOSMesa not found", out, re.M)
     assert re.search(r"^\s+glfw\s+", out, re.M)
     line = [ln for ln in out.splitlines() if ln.startswith("self-test:")]
     assert len(line) == 1 and line[0].endswith(": ok"), line

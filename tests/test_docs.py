@@ -66,3 +66,26 @@ def test_the_lone_seven_metre_blocks_of_the_shipped_maps_are_documented_as_the_a
         assert len(lone) == 1 and hm[lone[0]] == 7.0, (name, lone)
         i, j = lone[0]
         assert re.search(rf"\({i}, {j}\) in [^.]*`{name}`", para), (name, lone)
+
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_the_readme_and_ci_install_system_packages_through_the_one_script():
+    import subprocess
+
+    readme = (ROOT / "README.md").read_text()
+    setup = readme[readme.index("## Two commands"):][:600]
+    assert "sh tools/system-deps.sh" in setup and "apt-get install" not in setup
+    assert "sh tools/system-deps.sh" in (ROOT / ".ci" / "run").read_text()
+    script = (ROOT / "tools" / "system-deps.sh").read_text()
+    assert subprocess.run(["sh", "-n", str(ROOT / "tools" / "system-deps.sh")]).returncode == 0
+    listed = {p for key in ("REQUIRED", "OPTIONAL") for p in script.split(f'{key}="')[1].split('"')[0].split()}
+    # every package the README names as needed for headless GL is on the one list
+    for pkg in ("libegl1", "libegl-mesa0", "libgl1", "libgl1-mesa-dri", "libosmesa6", "python3-venv", "make"):
+        assert pkg in listed, pkg
+
+
+def test_user_docs_do_not_point_at_files_a_user_of_the_repository_does_not_have():
+    for doc in [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]:
+        assert "../shared" not in doc.read_text() and "REFERENCE.md" not in doc.read_text(), doc.name
