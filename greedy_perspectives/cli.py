@@ -56,6 +56,9 @@ def scenario() -> None:
     """Inspect and check scenario files (format: docs/scenarios.md)."""
 
 
+__import__("greedy_perspectives.worlds.commands", fromlist=["attach"]).attach(scenario)  # new, generate (docs/worlds.md)
+
+
 @scenario.command("show")
 @click.argument("path")
 @click.option("--no-map", is_flag=True, help="Do not draw the text map.")
