@@ -4,8 +4,11 @@ Rule: the map covers the mesh's bounding box in ``x, y`` (rounded up to whole ce
 scenario's ``(0, 0)`` is the mesh's ``(min x, min y)`` and the ground is its lowest point. Each
 cell is ``samples x samples`` vertical rays cast down at the centres of equal sub-cells
 (``samples = 1``: the cell centre). A cell's height is the highest surface any of its rays hits,
-above the ground, and every mesh vertex also raises the cell it lies in (so a thin vertical wall
-modelled without a top face still leaves its ends). Cells no ray hits are ground (0 m). Ties are
+above the ground; and every vertex of an upright triangle (one with no area seen from above, which
+no ray can hit) raises the cell it lies in, so a thin wall modelled without a top face still
+leaves its ends. Such a vertex on a cell edge counts for the cell on its solid's side: it is
+moved by 1e-6 cells toward its triangle's centre and against the triangle's outward normal
+(winding order) before its cell is taken, so a grid-aligned box raises exactly its own cells. Cells no ray hits are ground (0 m). Ties are
 not an issue: the maximum is unique.
 
 ``up = "y"`` reads Y-up meshes (glTF/GLB files are Y-up by their specification): ``(x, y, z)``
@@ -106,7 +109,16 @@ def load_mesh(path: str | Path, grid: float, *, samples: int = 3, up: str = "z")
     shape = (max(1, math.ceil(size[0] / grid - 1e-9)), max(1, math.ceil(size[1] / grid - 1e-9)))
     hits = rasterise(vertices[faces], (float(lo[0]), float(lo[1])), shape, grid, samples)
     heights = hits.reshape(shape[0], samples, shape[1], samples).max(axis=(1, 3))
-    ij = np.minimum(np.floor((used[:, :2] - lo[:2]) / grid).astype(np.int64), np.array(shape) - 1)
-    np.maximum.at(heights, (ij[:, 0], ij[:, 1]), used[:, 2])
+    tri = vertices[faces]
+    e1, e2 = tri[:, 1, :2] - tri[:, 0, :2], tri[:, 2, :2] - tri[:, 0, :2]
+    upright = np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]) <= 1e-15  # no area seen from above
+    up_tri = tri[upright]  # (m, 3, 3)
+    normal = np.cross(up_tri[:, 1] - up_tri[:, 0], up_tri[:, 2] - up_tri[:, 0])[:, :2]
+    normal /= np.maximum(np.hypot(normal[:, 0], normal[:, 1]), 1e-300)[:, None]
+    inward = up_tri[:, :, :2].mean(axis=1, keepdims=True) - up_tri[:, :, :2]
+    nudge = 1e-6 * grid * (np.sign(inward) - normal[:, None, :])  # off cell edges: into the solid
+    pts = np.concatenate([up_tri[:, :, :2] + nudge, up_tri[:, :, 2:]], axis=2).reshape(-1, 3)
+    ij = np.clip(np.floor((pts[:, :2] - lo[:2]) / grid).astype(np.int64), 0, np.array(shape) - 1)
+    np.maximum.at(heights, (ij[:, 0], ij[:, 1]), pts[:, 2])
     heights = np.maximum(heights - lo[2], 0.0)
     return HeightGrid(heights, grid, (float(lo[0]), float(lo[1])), str(path))
