@@ -191,3 +191,9 @@ def test_generate_writes_a_valid_world_deterministically(tmp_path):
     assert a["map.npy"] != c["map.npy"]
     res = run("scenario", "generate", str(tmp_path / "d"), "--kind", "city", "--size", "40")
     assert res.exit_code == 2 and "expected NXxNY cells such as 40x40" in res.output
+
+
+def test_docs_error_table_shows_the_tested_lines(request):
+    doc = (request.config.rootpath / "docs" / "worlds.md").read_text()
+    for name, _, expected in BAD_INPUT:
+        assert f"`{expected}`" in doc, f"docs/worlds.md lacks the line for {name}: {expected}"
