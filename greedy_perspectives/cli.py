@@ -454,12 +454,23 @@ def sweep_cmd(scenarios, planners, starts, compats, out, workers, force, executo
 @click.option("--starts", "starts", default="all", show_default=True, help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@click.option("--scenario", "user_dirs", multiple=True, help="Run the experiment set on this scenario folder "
+              "instead (repeatable; docs/worlds.md).")
 @_sweep_options
-def reproduce_cmd(only, starts, no_scaling, no_figures, out, workers, force, executor, address) -> None:
+def reproduce_cmd(only, starts, no_scaling, no_figures, user_dirs, out, workers, force, executor, address) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     import time as _time
 
     from .experiments import PAPER_SCENARIOS, reproduce_tasks
+
+    if user_dirs:
+        from .worlds.experiment import user_tasks, write_user_report
+
+        ks = None if starts.strip().lower() == "all" else parse_starts(starts, 10)
+        report = _run_sweep(user_tasks(list(user_dirs), ks, scaling=not no_scaling), out, workers, force, executor,
+                            address)
+        click.echo(f"report: {write_user_report(out, list(user_dirs), figures=not no_figures)}")
+        sys.exit(0 if report.ok else 1)
 
     names = None
     if only:

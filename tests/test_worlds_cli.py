@@ -197,3 +197,26 @@ def test_docs_error_table_shows_the_tested_lines(request):
     doc = (request.config.rootpath / "docs" / "worlds.md").read_text()
     for name, _, expected in BAD_INPUT:
         assert f"`{expected}`" in doc, f"docs/worlds.md lacks the line for {name}: {expected}"
+
+
+def test_reproduce_runs_the_experiment_set_on_user_scenarios(tmp_path):
+    for name, kind in (("w1", "forest"), ("w2", "corridor")):
+        res = run("scenario", "generate", str(tmp_path / name), "--kind", kind, "--size", "10x10", "--actors", "1",
+                  "--horizon", "3", "--seed", "2")
+        assert res.exit_code == 0, res.output
+    out = tmp_path / "rep"
+    res = run("--cache-dir", str(tmp_path / "cache"), "reproduce", "--scenario", str(tmp_path / "w1"), "--scenario",
+              str(tmp_path / "w2"), "--starts", "0-1", "--out", str(out), "--workers", "1")
+    assert res.exit_code == 0, res.output
+    # per scenario: sequential and nocol on 2 starts, 1 formation, scaling 1..2 robots on 2 starts
+    assert "18 runs done, 0 already done (skipped), 0 failed" in res.output
+    text = (out / "REPORT.md").read_text()
+    for name in ("w1", "w2"):
+        section = text[text.index(f"## {name}"):]
+        assert "| Sequential | 2 |" in section and "| Seq. w/o inter-robot | 2 |" in section
+        assert "| Formation | 1 |" in section
+        assert "| 1 | 2 |" in section and "| 2 | 2 |" in section
+        assert (out / "figures" / f"{name}_plans.png").stat().st_size > 0
+        assert (out / "figures" / f"{name}_scaling.png").stat().st_size > 0
+        assert (out / "tables" / f"{name}_results.md").read_text().startswith("| planner |")
+    assert "published" not in text.lower()
