@@ -1,7 +1,7 @@
 """The ``greedy-perspectives`` command line (:mod:`.main`), one module per group of commands:
 
 - :mod:`.common`: global options, error mapping, logging;
-- :mod:`.scenario`: ``scenario show|validate``;
+- :mod:`.scenario`: ``scenario show|validate``, with ``new|generate`` from :mod:`.worlds`;
 - :mod:`.view`: ``doctor``, ``render``;
 - :mod:`.runs`: ``plan``, ``sweep``, ``reproduce``;
 - :mod:`.serve`: ``serve``;

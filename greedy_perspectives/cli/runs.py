@@ -2,7 +2,8 @@
 format.
 
 ``plan`` prints a header, one row per run as it finishes (or one JSON object per run with
-``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` show a
+``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` (the paper's
+experiments, or with ``--scenario DIR`` the same set on your folders) show a
 progress bar with an ETA on stderr (not with ``-q``), then one summary line, and list failed runs
 on stderr (exit code 1 if any failed).
 """
@@ -14,6 +15,7 @@ import logging
 import os
 import sys
 from collections.abc import Callable
+from functools import partial
 from typing import Any
 
 import click
@@ -23,6 +25,7 @@ from ..planners import COMPAT_MODES, PLANNERS
 from ..runs.api import plan_runs, reproduce, sweep_scenarios
 from ..runs.sweep import EXECUTORS, SweepReport
 from ..scenario import Scenario
+from ..worlds.experiment import reproduce_scenarios
 from .common import input_errors, log, options
 
 __all__ = ["plan_cmd", "sweep_cmd", "reproduce_cmd", "PLAN_HEAD", "plan_row"]
@@ -162,11 +165,15 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
               help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
+              help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start")
-def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
-                  force: bool, executor: str, address: str | None) -> None:
+def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: bool, user_dirs: tuple[str, ...],
+                  out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
+    if only and user_dirs:
+        raise click.UsageError("give --only (paper scenarios) or --scenario (your folders), not both")
     o = options()
     bar = _ProgressBar()
 
@@ -174,11 +181,12 @@ def reproduce_cmd(only: str | None, starts: str, no_scaling: bool, no_figures: b
         bar.close()
         _print_sweep(report, out)
 
+    names = only.split(",") if only else None
+    run = partial(reproduce_scenarios, user_dirs) if user_dirs else partial(reproduce, names)
     try:
-        report, path = reproduce(only.split(",") if only else None, starts, scaling=not no_scaling,
-                                 figures=not no_figures, out=out, workers=workers, force=force, executor=executor,
-                                 address=address, backend=o.gl, cache_dir=o.cache_dir, progress=bar,
-                                 on_swept=swept)
+        report, path = run(starts, scaling=not no_scaling, figures=not no_figures, out=out, workers=workers,
+                           force=force, executor=executor, address=address, backend=o.gl, cache_dir=o.cache_dir,
+                           progress=bar, on_swept=swept)
     finally:
         bar.close()
     click.echo(f"report: {path}")

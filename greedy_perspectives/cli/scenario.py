@@ -1,4 +1,5 @@
-"""``scenario show`` and ``scenario validate``: read scenario files and print what they hold.
+"""The ``scenario`` group: ``show`` and ``validate`` read scenario files and print what they hold;
+``new`` and ``generate`` (:mod:`.worlds`, docs/worlds.md) write scenario folders.
 
 The text of ``show`` is :func:`greedy_perspectives.scenario.describe.describe`; ``validate``
 prints ``ok: ...`` per valid file and ``error: ...`` per invalid one, and exits 2 if any is invalid.
@@ -14,6 +15,7 @@ from .. import scenario as scenario_mod
 from ..errors import GreedyPerspectivesError
 from ..scenario.describe import describe, text_map
 from .common import Group
+from .worlds import generate_cmd, new_cmd
 
 __all__ = ["scenario", "describe", "text_map"]
 
@@ -22,6 +24,9 @@ __all__ = ["scenario", "describe", "text_map"]
 def scenario() -> None:
     """Inspect and check scenario files (format: docs/scenarios.md)."""
 
+
+scenario.add_command(new_cmd)  # new, generate: docs/worlds.md
+scenario.add_command(generate_cmd)
 
 @scenario.command("show")
 @click.argument("path")
