@@ -626,6 +626,11 @@ def _emit(res: dict, as_json: bool, output: str | None) -> None:
         click.echo(text)
 
 
+from .viewer.commands import view_cmd  # noqa: E402
+
+cli.add_command(view_cmd)
+
+
 def main() -> None:
     """Console-script entry point."""
     cli(prog_name="greedy-perspectives")

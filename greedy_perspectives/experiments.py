@@ -22,6 +22,7 @@ import numpy as np
 
 from . import __version__
 from .files import write_json_atomic, write_text_atomic
+from .geometry import SceneGeometry
 from .metrics import RunMetrics, evaluate
 from .planners import PlanResult, compat_flags, plan
 from .scenario import Scenario
@@ -94,6 +95,9 @@ def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> d
         "info": result.info,
         "trajectories": robots,
         "version": __version__,
+        # which scenario, exactly: `view` finds it by path (or name) and checks the geometry hash
+        "scenario_path": str(scenario.path),
+        "geometry": SceneGeometry.from_scenario(scenario).digest(),
     }
     return _clean(rec)
 
