@@ -331,7 +331,9 @@ def _plan_row(rec: dict) -> str:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
-def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
+@click.option("--animate", is_flag=True, help="With --out: also an animation per run (MP4 with ffmpeg, else GIF).")
+def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
+             animate: bool = False) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
     import json
     from pathlib import Path
@@ -339,6 +341,8 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
     from .experiments import run_plan, run_record, run_stem, write_run
     from .oracle import RewardOracle
 
+    if animate and not out:
+        raise click.UsageError("--animate needs --out DIR (the animations are written there)")
     sc = scenario_mod.load(scenario_path)
     if planner == "formation":
         if sc.formation is None:
@@ -360,6 +364,10 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
                 from .figures import birdseye
 
                 birdseye(sc, result, Path(out) / f"{run_stem(sc.name, planner, k, compat)}.png")
+                if animate:
+                    from .viewer.animate import animate_record
+
+                    animate_record(rec, sc, out, oracle)
             if as_json:
                 click.echo(json.dumps(rec, sort_keys=True))
             else:

@@ -35,7 +35,7 @@ from ..geometry import SceneGeometry
 from ..planners import compat_flags
 from ..scenario import Camera, Scenario
 
-__all__ = ["Run", "RunFileError", "load_runs", "read_records", "MAX_RUNS"]
+__all__ = ["Run", "RunFileError", "load_runs", "read_records", "run_from_record", "MAX_RUNS"]
 
 #: Most runs one page shows (each adds its drones, frustums, trails and coverage to the page).
 MAX_RUNS = 16
@@ -160,9 +160,17 @@ def _cameras(record: dict, sc: Scenario, where: str) -> tuple[Camera, ...]:
     return tuple(out)
 
 
+def run_from_record(record: dict, scenario: Scenario, label: str = "run", source: str = "") -> Run:
+    """A :class:`Run` of a record and its (already checked) scenario, e.g. one just planned."""
+    return _build(label, source or label, record, scenario, source or label)
+
+
 def _make_run(label: str, source: str, record: dict, override: str | None, cache: dict[str, Scenario]) -> Run:
     where = source if label == Path(source).stem else f"{source} ({label})"
-    sc = _scenario_for(record, where, override, cache)
+    return _build(label, source, record, _scenario_for(record, where, override, cache), where)
+
+
+def _build(label: str, source: str, record: dict, sc: Scenario, where: str) -> Run:
     trajs = record["trajectories"]
     try:
         poses = np.array([t["poses"] for t in trajs], dtype=np.float64)

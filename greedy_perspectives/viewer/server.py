@@ -46,12 +46,14 @@ def static_dir() -> Path:
     return Path(str(resources.files("greedy_perspectives.viewer") / "static"))
 
 
-def image_of(oracle, camera, pose: np.ndarray, t: int, inside: str = "blind") -> np.ndarray:
-    """``(h, w, 3) uint8`` first-person view: the oracle's public ``image`` where it has one,
-    else its renderer's (same pixels: ``RewardOracle.image`` wraps ``Renderer.image``)."""
+def image_of(oracle, camera, pose: np.ndarray, t: int, inside: str = "blind",
+             size: tuple[int, int] | None = None) -> np.ndarray:
+    """``(h, w, 3) uint8`` first-person view at ``size`` (default: the camera's render size): the
+    oracle's public ``image`` where it has one, else its renderer's (``RewardOracle.image`` wraps
+    ``Renderer.image``: the same pixels)."""
     if hasattr(oracle, "image"):
-        return oracle.image(camera, pose, t, inside=inside)
-    return oracle.renderer.image(camera, np.asarray(pose, dtype=np.float64), t)
+        return oracle.image(camera, pose, t, size=size, inside=inside)
+    return oracle.renderer.image(camera, np.asarray(pose, dtype=np.float64), t, size=size)
 
 
 class ViewerApp:
