@@ -1,0 +1,268 @@
+"""The viewer page in a real browser: Debian's Chromium driven by selenium through chromedriver
+(tools/install-browser.sh installs both; nothing is downloaded). The page is served by a real
+``greedy-perspectives view`` process on 127.0.0.1. Screenshots go to docs/figures/viewer_*.png.
+
+Skips (with the reason) only where no Chromium or chromedriver is installed."""
+
+from __future__ import annotations
+
+import io
+import json
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from greedy_perspectives import scenario as scenario_mod
+from greedy_perspectives.geometry import SceneGeometry
+
+from .test_viewer import plan_into
+
+ROOT = Path(__file__).resolve().parents[1]
+FIGURES = ROOT / "docs" / "figures"
+CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
+DRIVER = shutil.which("chromedriver")
+
+pytestmark = pytest.mark.skipif(CHROMIUM is None or DRIVER is None,
+                                reason="no Chromium/chromedriver installed (run tools/install-browser.sh)")
+
+
+@pytest.fixture(scope="module")
+def runs_dir(tmp_path_factory) -> Path:
+    d = tmp_path_factory.mktemp("runs")
+    plan_into(d, "split", "sequential", 0)
+    plan_into(d, "split", "formation", None)
+    return d
+
+
+@pytest.fixture(scope="module")
+def viewer(runs_dir):
+    """``(url, port)`` of a ``view`` process serving the two runs; stopped afterwards."""
+    proc = subprocess.Popen([sys.executable, "-m", "greedy_perspectives", "view", str(runs_dir)],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
+    found: list[str] = []
+    lines: list[str] = []
+
+    def read() -> None:
+        for line in proc.stdout:
+            lines.append(line)
+            if line.startswith("viewer: http://"):
+                found.append(line.split()[1])
+
+    threading.Thread(target=read, daemon=True).start()
+    deadline = time.monotonic() + 300
+    while not found and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.1)
+    if not found:
+        proc.kill()
+        pytest.fail("view did not start: " + "".join(lines))
+    url = found[0]
+    yield url, int(url.rstrip("/").rsplit(":", 1)[1])
+    proc.terminate()
+    assert proc.wait(30) == 0  # SIGTERM stops it cleanly
+
+
+@pytest.fixture(scope="module")
+def browser(viewer):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for a in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,900",
+              "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-background-networking",
+              "--disable-component-update", "--no-first-run"):
+        opts.add_argument(a)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
+    drv = webdriver.Chrome(options=opts, service=Service(DRIVER))
+    drv.set_page_load_timeout(120)
+    drv.get(viewer[0])
+    wait_for(drv, "return window.viewerState && window.viewerState.ready", 120)
+    yield drv
+    drv.quit()
+
+
+def wait_for(drv, script: str, timeout: float = 30):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        v = drv.execute_script(script)
+        if v:
+            return v
+        time.sleep(0.1)
+    raise AssertionError(f"timed out waiting for: {script}; state: {drv.execute_script('return window.viewerState')}")
+
+
+def state(drv) -> dict:
+    return drv.execute_script("return window.viewerState")
+
+
+def scene(viewer) -> dict:
+    from urllib.request import urlopen
+
+    with urlopen(viewer[0] + "api/scene.json") as r:
+        return json.load(r)
+
+
+def go_to(drv, t: int) -> None:
+    """Move the slider to step t with the keyboard, as a user would."""
+    from selenium.webdriver.common.by import By
+    from selenium.webdriver.common.keys import Keys
+
+    slider = drv.find_element(By.ID, "slider")
+    slider.send_keys(Keys.HOME)
+    for _ in range(t):
+        slider.send_keys(Keys.ARROW_RIGHT)
+    wait_for(drv, f"return window.viewerState.t === {t}")
+
+
+def canvas_pixels(drv) -> np.ndarray:
+    from PIL import Image
+    from selenium.webdriver.common.by import By
+
+    png = drv.find_element(By.ID, "scene3d").screenshot_as_png
+    return np.asarray(Image.open(io.BytesIO(png)).convert("RGB")).astype(np.int32)
+
+
+def near(pixels: np.ndarray, hex_color: str, tol: int = 10) -> int:
+    rgb = np.array([int(hex_color[i:i + 2], 16) for i in (1, 3, 5)])
+    return int((np.abs(pixels - rgb).max(axis=2) <= tol).sum())
+
+
+def test_loads_without_console_errors_or_outside_requests(browser, viewer):
+    severe = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+    assert severe == []
+    urls = []
+    for e in browser.get_log("performance"):
+        msg = json.loads(e["message"])["message"]
+        if msg["method"] == "Network.requestWillBeSent":
+            urls.append(msg["params"]["request"]["url"])
+    base = f"http://127.0.0.1:{viewer[1]}/"
+    assert any(u.endswith("/static/vendor/three/three.module.min.js") for u in urls), urls  # the log works
+    assert any(u.endswith("/api/scene.json") for u in urls), urls
+    outside = [u for u in urls if not (u.startswith(base) or u.startswith("data:"))]
+    assert outside == []
+    assert state(browser)["errors"] == []
+
+
+def test_scene_holds_the_expected_objects(browser):
+    sc = scenario_mod.load("split")
+    s = state(browser)
+    geo = SceneGeometry.from_scenario(sc)
+    assert s["counts"] == {"mapBoxes": len(geo.cells), "actors": sc.n_actors,
+                           "drones": sc.n_robots + sc.formation.robots_per_actor * sc.n_actors, "runs": 2}
+    assert [a["name"] for a in s["actors"]] == [a.name for a in sc.actors]
+
+
+def test_slider_puts_actors_and_drones_at_their_poses(browser, viewer):
+    sc = scenario_mod.load("split")
+    data = scene(viewer)
+    for t in (0, 6, sc.horizon - 1):
+        go_to(browser, t)
+        s = state(browser)
+        for a, actor in zip(s["actors"], sc.actors):
+            x, y, th = actor.trajectory[t]
+            np.testing.assert_allclose(a["position"], [x, y, 0.0], atol=1e-5)
+            assert a["yaw"] == pytest.approx(th, abs=1e-6)
+        for run_state, run in zip(s["runs"], data["runs"]):
+            rec = json.loads(Path(run["source"]).read_text())
+            for d, traj in zip(run_state["drones"], rec["trajectories"]):
+                x, y, z, yaw = traj["poses"][t]
+                np.testing.assert_allclose(d["position"], [x, y, z], atol=1e-5)
+                assert d["yaw"] == pytest.approx(yaw, abs=1e-6)
+        assert browser.find_element("id", "step").text.startswith(f"t = {t} / {sc.horizon - 1}")
+
+
+def test_clicking_a_drone_shows_its_view_and_reward(browser, viewer):
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    go_to(browser, 5)
+    s = state(browser)
+    drones = [(k, i, d["screen"]) for k, r in enumerate(s["runs"]) for i, d in enumerate(r["drones"])]
+    pts = np.array([p for _, _, p in drones])
+    gaps = [np.sort(np.hypot(*(pts - p).T))[1] for p in pts]  # distance to the nearest other drone
+    k, i, (x, y) = drones[int(np.argmax(gaps))]  # the most isolated one: nothing else under the cursor
+    canvas = browser.find_element(By.ID, "scene3d")
+    rect = browser.execute_script("return arguments[0].getBoundingClientRect().toJSON()", canvas)
+    ActionChains(browser).move_to_element_with_offset(
+        canvas, int(round(x - rect["left"] - rect["width"] / 2)), int(round(y - rect["top"] - rect["height"] / 2))
+    ).click().perform()
+    wait_for(browser, "return window.viewerState.image.loaded")
+    s = state(browser)
+    assert s["selected"] == {"run": k, "robot": i}
+    run = scene(viewer)["runs"][k]
+    w, h = run["robots"][i]["camera"]["render_size"]
+    assert (s["image"]["t"], s["image"]["width"], s["image"]["height"]) == (5, w, h)
+    src = browser.find_element(By.ID, "drone-img").get_attribute("src")
+    assert src.endswith(f"api/image.png?run={k}&robot={i}&t=5")
+    info = browser.find_element(By.ID, "drone-info").text
+    assert f"{run['robots'][i]['reward'][5]:.1f}" in info and f"{run['view_reward'][5]:.1f}" in info
+    FIGURES.mkdir(parents=True, exist_ok=True)
+    browser.save_screenshot(str(FIGURES / "viewer_drone.png"))
+    go_to(browser, 6)  # the view follows the step
+    wait_for(browser, "return window.viewerState.image.loaded && window.viewerState.image.t === 6")
+
+
+def test_screenshot_is_not_blank_and_shows_the_actor_colours(browser):
+    from selenium.webdriver.support.ui import Select
+
+    from selenium.webdriver.common.by import By
+
+    Select(browser.find_element("id", "mode")).select_by_value("actor")
+    go_to(browser, 0)
+    px = canvas_pixels(browser)
+    assert px.std() > 10 and len(np.unique(px.reshape(-1, 3), axis=0)) > 100
+    browser.save_screenshot(str(FIGURES / "viewer_overview.png"))
+    boxes = browser.find_elements(By.CSS_SELECTOR, "input.run-visible")
+    for b in boxes:  # hide the drones and frusta, which may stand above an actor
+        b.click()
+    wait_for(browser, "return window.viewerState.runs.every((r) => !r.visible)")
+    px = canvas_pixels(browser)
+    for a in state(browser)["actors"]:
+        assert near(px, a["color"]) > 20, a  # the top faces show the exact actor colour
+    for b in boxes:
+        b.click()
+
+
+def test_coverage_colouring_with_colour_bar(browser, viewer):
+    from selenium.webdriver.support.ui import Select
+
+    go_to(browser, 9)
+    before = canvas_pixels(browser)
+    Select(browser.find_element("id", "mode")).select_by_value("density")
+    wait_for(browser, "return window.viewerState.mode === 'density'")
+    s = state(browser)
+    run = scene(viewer)["runs"][s["coverageRun"]]
+    assert s["colorbar"]["max"] == pytest.approx(max(run["density"][-1]))
+    assert "px/m²" in browser.find_element("id", "cb-units").text
+    after = canvas_pixels(browser)
+    assert browser.find_element("id", "colorbar-box").is_displayed()
+    assert near(after, s["actors"][0]["color"]) < near(before, s["actors"][0]["color"])  # faces repainted
+    browser.save_screenshot(str(FIGURES / "viewer_coverage.png"))
+    Select(browser.find_element("id", "mode")).select_by_value("actor")
+
+
+def test_runs_toggle_side_by_side_and_play(browser):
+    from selenium.webdriver.common.by import By
+
+    box = browser.find_element(By.CSS_SELECTOR, "input.run-visible[data-run='1']")
+    box.click()
+    wait_for(browser, "return !window.viewerState.runs[1].visible")
+    box.click()
+    browser.find_element(By.ID, "side-by-side").click()
+    wait_for(browser, "return window.viewerState.sideBySide")
+    go_to(browser, 4)
+    browser.save_screenshot(str(FIGURES / "viewer_side_by_side.png"))
+    browser.find_element(By.ID, "side-by-side").click()
+    go_to(browser, 0)
+    browser.find_element(By.ID, "play").click()
+    wait_for(browser, "return window.viewerState.t >= 2", 30)
+    assert state(browser)["playing"]
+    browser.find_element(By.ID, "play").click()
+    assert not state(browser)["playing"]
+    assert [e for e in browser.get_log("browser") if e["level"] == "SEVERE"] == []
