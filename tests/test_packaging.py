@@ -234,3 +234,43 @@ def test_docker_recipe_install_has_the_service_extra_and_serve_answers_health(in
             proc.kill()
             proc.wait()
     assert proc.returncode == 0, proc.stderr.read()
+
+
+VIEWER_STATIC = ROOT / "greedy_perspectives" / "viewer" / "static"
+
+
+def test_wheel_carries_the_viewer_page_and_vendored_three_js(dist):
+    wanted = {f"greedy_perspectives/viewer/{p.relative_to(VIEWER_STATIC.parent).as_posix()}"
+              for p in VIEWER_STATIC.rglob("*") if p.is_file()}
+    assert {"greedy_perspectives/viewer/static/index.html", "greedy_perspectives/viewer/static/vendor/three/LICENSE",
+            "greedy_perspectives/viewer/static/vendor/three/three.module.min.js"} <= wanted
+    in_wheel = set(zipfile.ZipFile(dist["wheel"]).namelist())
+    assert not wanted - in_wheel, f"missing from the wheel: {sorted(wanted - in_wheel)}"
+
+
+def test_installed_wheel_serves_the_viewer(installed, tmp_path):
+    import threading
+    import urllib.request
+
+    exe = str(installed["venv"] / "bin" / "greedy-perspectives")
+    env = _clean_env(GREEDY_PERSPECTIVES_CACHE=str(tmp_path / "cache"))
+    _run([exe, "plan", "split", "--planner", "formation", "--out", str(tmp_path / "runs")], cwd=tmp_path, env=env)
+    proc = subprocess.Popen([exe, "view", str(tmp_path / "runs")], cwd=tmp_path, env=env, text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    urls: list[str] = []
+    threading.Thread(target=lambda: [urls.append(ln.split()[1]) for ln in proc.stdout
+                                     if ln.startswith("viewer: http://")], daemon=True).start()
+    try:
+        for _ in range(1200):
+            if urls or proc.poll() is not None:
+                break
+            threading.Event().wait(0.1)
+        assert urls, f"view exited {proc.poll()}"
+        get = lambda p: urllib.request.urlopen(urls[0] + p, timeout=30).read()  # noqa: E731
+        assert b"viewer.js" in get("")
+        three = VIEWER_STATIC / "vendor" / "three" / "three.module.min.js"
+        assert get("static/vendor/three/three.module.min.js") == three.read_bytes()
+        assert json.loads(get("api/scene.json"))["runs"][0]["planner"] == "formation"
+    finally:
+        proc.terminate()
+        proc.wait(30)
