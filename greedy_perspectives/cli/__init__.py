@@ -5,6 +5,7 @@
 - :mod:`.view`: ``doctor``, ``render``;
 - :mod:`.runs`: ``plan``, ``sweep``, ``reproduce``;
 - :mod:`.serve`: ``serve``;
+- :mod:`.viewer`: ``view``;
 - :mod:`.bench`: ``bench render|plan|service|all``.
 """
 

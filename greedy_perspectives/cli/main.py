@@ -20,6 +20,7 @@ from .runs import plan_cmd, reproduce_cmd, sweep_cmd
 from .scenario import scenario
 from .serve import serve_cmd
 from .view import doctor_cmd, render
+from .viewer import view_cmd
 
 __all__ = ["cli", "main"]
 
@@ -40,7 +41,7 @@ def cli(ctx: click.Context, gl: str | None, cache_dir: str | None, verbose: int,
     ctx.call_on_close(install_logging(verbose, quiet))
 
 
-for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench):
+for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench, view_cmd):
     cli.add_command(_command)
 
 

@@ -61,8 +61,10 @@ def _mean_row(records: list[dict]) -> str:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
+@click.option("--animate", is_flag=True, help="With --out: also an animation per run (MP4 with ffmpeg, else GIF).")
 @input_errors(starts="--start")
-def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool) -> None:
+def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
+             animate: bool) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
 
     def header(sc: Scenario) -> None:
@@ -74,9 +76,11 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
     def row(rec: dict) -> None:
         click.echo(json.dumps(rec, sort_keys=True) if as_json else plan_row(rec))
 
+    if animate and not out:
+        raise click.UsageError("--animate needs --out DIR (the animations are written there)")
     o = options()
     records = plan_runs(scenario_path, planner, starts, compat, out=out, cache_dir=o.cache_dir, backend=o.gl,
-                        on_start=header, on_record=row)
+                        on_start=header, on_record=row, animate=animate)
     if not as_json and len(records) > 1:
         click.echo(_mean_row(records))
     if out and not as_json:

@@ -1,7 +1,8 @@
 """The entry points of ``plan``, ``sweep`` and ``reproduce``: each owns every resource it uses.
 
 - :func:`plan_runs` loads the scenario, validates the starts, builds one reward oracle, plans
-  each start in turn, records each run, and with ``out`` writes its JSON, CSV and bird's-eye PNG;
+  each start in turn, records each run, and with ``out`` writes its JSON, CSV and bird's-eye PNG
+  (and with ``animate`` its animation, :func:`greedy_perspectives.viewer.animate.animate_record`);
 - :func:`sweep_scenarios` builds the task list of scenarios x planners x starts x compats and
   runs it with :func:`~.sweep.sweep`, then writes ``summary.csv``;
 - :func:`reproduce` does the same for the paper's experiments and then writes the report.
@@ -42,17 +43,21 @@ PathLike = str | os.PathLike[str]
 def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str | Sequence[int] = "0",
               compat: str = "paper", out: PathLike | None = None, cache_dir: PathLike | None = None,
               backend: str | None = None, on_start: Callable[[Scenario], None] | None = None,
-              on_record: Callable[[dict], None] | None = None) -> list[dict]:
+              on_record: Callable[[dict], None] | None = None, animate: bool = False) -> list[dict]:
     """Plan ``scenario`` (a :class:`Scenario`, a shipped name or a path) with ``planner`` on each
     of ``starts`` (``all``, ``K``, ``K-L``, ``K,L,...`` or a sequence; the formation ignores them)
     and return the run records (``docs/cli.md``), in the order of the starts.
 
-    With ``out``, every run also writes ``out/<stem>.json``, ``.csv`` and a bird's-eye ``.png``.
+    With ``out``, every run also writes ``out/<stem>.json``, ``.csv`` and a bird's-eye ``.png``;
+    with ``animate`` too, an animation ``out/<stem>.mp4`` (ffmpeg) or ``.gif``, rendered with the
+    planning oracle (warm cache). ``animate`` without ``out`` is an :class:`InputError`.
     ``on_start(scenario)`` is called once the arguments are valid, before planning;
     ``on_record(record)`` after each run, as soon as it is written.
     """
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}", "planner")
+    if animate and out is None:
+        raise InputError("animate needs out (the animations are written there)", "animate")
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
     if planner == "formation":
         if sc.formation is None:
@@ -76,6 +81,10 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
 
                 write_run(out, rec, result)
                 birdseye(sc, result, Path(out) / f"{run_stem(sc.name, planner, k, compat)}.png")
+                if animate:
+                    from ..viewer.animate import animate_record
+
+                    animate_record(rec, sc, out, oracle)
             if on_record is not None:
                 on_record(rec)
     return records

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import __version__
 from ..files import write_json_atomic, write_text_atomic
+from ..geometry import SceneGeometry
 from ..metrics import RunMetrics
 from ..planners import PlanResult
 from ..scenario import Scenario
@@ -93,6 +94,9 @@ def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> d
         "info": result.info,
         "trajectories": _trajectories(result),
         "version": __version__,
+        # which scenario, exactly: `view` finds it by path (or name) and checks the geometry hash
+        "scenario_path": str(scenario.path),
+        "geometry": SceneGeometry.from_scenario(scenario).digest(),
     }
     return _clean(rec)
 
