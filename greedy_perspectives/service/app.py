@@ -6,6 +6,9 @@ is a module-level function that parses (:func:`parse_body`), turns the request i
 (:mod:`.parts`), awaits the worker and formats (:mod:`.answers`, :mod:`greedy_perspectives.wire`);
 it finds the worker and the precomputed descriptions on ``request.app.state``.
 
+Beside the API, ``/viewer`` (the 3D viewer of the served scenarios) and ``/docs`` (Swagger UI),
+both from local files (:mod:`.viewer`).
+
 Errors are mapped to ``ErrorBody`` answers by :mod:`.errors` (400, 404, 413, 422, 503, and a
 logged 500 for a bug, never a crash); bodies are bounded and parsed by :mod:`.body`.
 """
@@ -37,6 +40,7 @@ from .errors import HANDLERS
 from .limits import MAX_BODY_BYTES, MAX_RENDER_SIDE
 from .parts import Part, check_counts, check_poses, check_states, group_parts, query_parts, resolve_camera
 from .schema import DensitiesRequest, ErrorBody, ImageRequest, RequestError, ViewRewardRequest
+from .viewer import mount_docs, mount_viewer
 from .worker import OracleWorker
 
 __all__ = ["create_app"]
@@ -250,6 +254,7 @@ def create_app(worker: OracleWorker) -> FastAPI:
     (after uvicorn has finished the in-flight requests) on shutdown."""
     names = enum.Enum("ScenarioName", {n: n for n in worker.scenarios}, type=str)  # type: ignore[misc]
     app = FastAPI(title="greedy-perspectives reward oracle", version=__version__, lifespan=_lifespan,
+                  docs_url=None, redoc_url=None,  # /docs from local assets (mount_docs); no ReDoc (a CDN page)
                   description="Per-face pixel densities, view rewards and first-person images of the "
                               "Greedy Perspectives scenarios (docs/service.md).")
     app.state.worker = worker
@@ -258,5 +263,7 @@ def create_app(worker: OracleWorker) -> FastAPI:
     for method, path, fn, kw in _ROUTES:
         app.add_api_route(path, _typed(fn, names), methods=[method], **kw)
     app.openapi = functools.partial(_openapi, app)  # type: ignore[method-assign]
+    mount_docs(app)
+    mount_viewer(app, dict(worker.scenarios))
     app.add_middleware(BodyLimit, limit=MAX_BODY_BYTES)
     return app

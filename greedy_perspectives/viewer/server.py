@@ -66,7 +66,7 @@ class ImageOracle(Protocol):
 class ViewerApp:
     """What the routes answer, independent of the HTTP server."""
 
-    def __init__(self, runs: list[Run], scene: dict[str, Any], oracle: ImageOracle):
+    def __init__(self, runs: list[Run], scene: dict[str, Any], oracle: ImageOracle | None):
         self.runs = runs
         self.scene_bytes = json.dumps(scene, separators=(",", ":")).encode()
         self.oracle = oracle
@@ -90,6 +90,7 @@ class ViewerApp:
             t = _int(query, "t", run.horizon)
         except ValueError as exc:
             return 400, TYPES[".json"], error_body(*str(exc).split(": ", 1))
+        assert self.oracle is not None  # runs come with their oracle (open_viewer)
         img = self.oracle.image(run.cameras[i], run.poses[i, t], t, inside=run.inside)
         return 200, TYPES[".png"], encode_png(img)
 

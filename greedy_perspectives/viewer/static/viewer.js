@@ -80,7 +80,7 @@ function buildActors() {
 }
 
 function paintActors(runIndex) {
-  const mode = S.mode, r = data.runs[runIndex], cov = mode === 'actor' ? null : r[mode];
+  const mode = S.mode, r = data.runs[runIndex], cov = mode === 'actor' || !r ? null : r[mode];
   const max = cov ? Math.max(1e-12, ...cov[cov.length - 1]) : 1;
   actors.forEach((A) => {
     const col = A.mesh.geometry.attributes.color, c = new THREE.Color();
@@ -192,7 +192,7 @@ function togglePlay() {
 // ---- panels ----------------------------------------------------------------------------------
 function updateColorbar(max) {
   const box = $('colorbar-box');
-  box.hidden = S.mode === 'actor';
+  box.hidden = S.mode === 'actor' || !data.runs.length;  // no runs (serve's /viewer): no coverage
   if (box.hidden) return;
   const cv = $('colorbar'), ctx = cv.getContext('2d');
   for (let x = 0; x < cv.width; x++) { ctx.fillStyle = '#' + viridis(x / (cv.width - 1)).getHexString(THREE.SRGBColorSpace); ctx.fillRect(x, 0, 1, cv.height); }
