@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from greedy_perspectives import __version__
+from greedy_perspectives.geometry import SceneGeometry
 from greedy_perspectives.metrics import RunMetrics
 from greedy_perspectives.planners import PlanResult, RobotPlan
 from greedy_perspectives.runs.record import _clean, _csv_text, run_dir, run_record, run_stem, write_run
@@ -55,7 +56,10 @@ def test_run_record_holds_the_documented_keys_with_exact_values(split):
                           "poses": [[0.5, 1.5, 5.0, 0.0], [1.5, 1.5, 5.0, 0.123456789]],  # rounded to 9 places
                           "states_explored": 7, "states": [[0, 1, 0], [1, 1, 0]], "stationary": [0]}],
         "version": __version__,
+        # `view` finds the scenario by its path and refuses a run whose geometry changed since
+        "scenario_path": str(split.path), "geometry": SceneGeometry.from_scenario(split).digest(),
     }
+    assert len(rec["geometry"]) == 64 and int(rec["geometry"], 16) >= 0  # SHA-256 hex
 
 
 def test_the_csv_has_one_row_per_step_with_exact_floats(split):
