@@ -1,11 +1,12 @@
 """The ``greedy-perspectives`` command line (:mod:`.main`), one module per group of commands:
 
 - :mod:`.common`: global options, error mapping, logging;
-- :mod:`.scenario`: ``scenario show|validate``;
+- :mod:`.scenario`: ``scenario show|validate``, with ``new|generate`` from :mod:`.worlds`;
 - :mod:`.view`: ``doctor``, ``render``;
 - :mod:`.runs`: ``plan``, ``sweep``, ``reproduce``;
 - :mod:`.serve`: ``serve``;
-- :mod:`.bench`: ``bench render|plan|service|all``;
+- :mod:`.viewer`: ``view``;
+- :mod:`.bench`: ``bench render|plan|service|replan|all``;
 - :mod:`.study`: ``study exact`` (the exact optimum against the greedy planners).
 """
 

@@ -22,6 +22,7 @@ from .scenario import scenario
 from .serve import serve_cmd
 from .study import study
 from .view import doctor_cmd, render
+from .viewer import view_cmd
 
 __all__ = ["cli", "main"]
 
@@ -54,7 +55,8 @@ def cli(ctx: click.Context, gl: str | None, cache_dir: str | None, verbose: int,
     ctx.call_on_close(install_logging(verbose, quiet))
 
 
-for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench, study):
+for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench, study,
+                 view_cmd):
     cli.add_command(_command)
 
 

@@ -2,11 +2,12 @@
 format.
 
 ``plan`` prints a header, one row per run as it finishes (or one JSON object per run with
-``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` show a
-progress bar with an ETA on stderr when it is a terminal, and otherwise (CI, nohup, a log file) a
-line ``progress: D/N runs done, F failed, ...`` every :data:`~..runs.sweep.PROGRESS_EVERY_S`
-seconds (neither with ``-q``), then one summary line, and list failed runs on stderr (exit code 1
-if any failed).
+``--json``, ``docs/cli.md``) and a mean row over several starts; ``sweep`` and ``reproduce`` (the
+paper's experiments, or with ``--scenario DIR`` the same set on your folders) show a progress bar
+with an ETA on stderr when it is a terminal, and otherwise (CI, nohup, a log file) a line
+``progress: D/N runs done, F failed, ...`` every :data:`~..runs.sweep.PROGRESS_EVERY_S` seconds
+(neither with ``-q``), then one summary line, and list failed runs on stderr (exit code 1 if any
+failed).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from ..planners import COMPAT_MODES, PLANNERS
 from ..runs.api import plan_runs, reproduce, sweep_scenarios
 from ..runs.sweep import EXECUTORS, PROGRESS_EVERY_S, SweepReport
 from ..scenario import Scenario
+from ..worlds.experiment import reproduce_scenarios
 from .common import input_errors, log, options
 
 __all__ = ["plan_cmd", "sweep_cmd", "reproduce_cmd", "PLAN_HEAD", "plan_row"]
@@ -65,6 +67,7 @@ def _mean_row(records: list[dict]) -> str:
 @click.option("--out", type=click.Path(file_okay=False), default=None,
               help="Folder for a JSON and a CSV per run and a bird's-eye PNG.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object per run (docs/cli.md).")
+@click.option("--animate", is_flag=True, help="With --out: also an animation per run (MP4 with ffmpeg, else GIF).")
 @click.option("--window", type=int, default=8, show_default=True,
               help="receding: steps planned ahead at each replan (W).")
 @click.option("--replan-every", type=int, default=1, show_default=True,
@@ -77,7 +80,7 @@ def _mean_row(records: list[dict]) -> str:
 @input_errors(starts="--start", out="--out", window="--window", replan_every="--replan-every", predictor="--predictor",
               noise="--noise")
 def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
-             window: int, replan_every: int, predictor: str, noise: float, seed: int) -> None:
+             window: int, replan_every: int, predictor: str, noise: float, seed: int, animate: bool) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
 
     def header(sc: Scenario) -> None:
@@ -89,11 +92,13 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
     def row(rec: dict) -> None:
         click.echo(json.dumps(rec, sort_keys=True) if as_json else plan_row(rec))
 
+    if animate and not out:
+        raise click.UsageError("--animate needs --out DIR (the animations are written there)")
     o = options()
     records = plan_runs(scenario_path, planner, starts, compat, out=out, cache_dir=o.cache_dir, backend=o.gl,
                         on_start=header, on_record=row, planner_options=(
                             {"window": window, "replan_every": replan_every, "predictor": predictor, "noise": noise,
-                             "seed": seed} if planner == "receding" else None))
+                             "seed": seed} if planner == "receding" else None), animate=animate)
     if not as_json and len(records) > 1:
         click.echo(_mean_row(records))
     if out and not as_json:
@@ -197,12 +202,16 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
               help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
+              help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
-def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, out: str, workers: int | None,
-                  force: bool, executor: str, address: str | None) -> None:
+def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, user_dirs: tuple[str, ...],
+                  out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
+    if only and user_dirs:
+        raise click.UsageError("give --only (paper scenarios) or --scenario (your folders), not both")
     started = time.perf_counter()
     o = options()
     bar = _ProgressBar()
@@ -211,12 +220,15 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
         bar.close()
         _print_sweep(report, out)
 
+    common: dict[str, Any] = dict(scaling=not no_scaling, figures=not no_figures, out=out, workers=workers, force=force,
+                                  executor=executor, address=address, backend=o.gl, cache_dir=o.cache_dir,
+                                  progress=bar, on_swept=swept)
     try:
-        names = [n for part in only for n in part.split(",")] if only else None
-        report, path = reproduce(names, starts, scaling=not no_scaling, figures=not no_figures, out=out,
-                                 workers=workers, force=force, executor=executor, address=address, backend=o.gl,
-                                 cache_dir=o.cache_dir, progress=bar, on_swept=swept, log_every=bar.log_every,
-                                 started=started)
+        if user_dirs:
+            report, path = reproduce_scenarios(user_dirs, starts, **common)
+        else:
+            names = [n for part in only for n in part.split(",")] if only else None
+            report, path = reproduce(names, starts, log_every=bar.log_every, started=started, **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

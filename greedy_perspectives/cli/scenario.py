@@ -1,4 +1,5 @@
-"""``scenario show`` and ``scenario validate``: read scenario files and print what they hold.
+"""The ``scenario`` group: ``show`` and ``validate`` read scenario files and print what they hold;
+``new`` and ``generate`` (:mod:`.worlds`, docs/worlds.md) write scenario folders.
 
 The text of ``show`` is :func:`greedy_perspectives.scenario.describe.describe`; ``validate``
 prints ``ok: ...`` per valid file and ``error: ...`` per invalid one, and exits 2 if any is invalid;
@@ -18,6 +19,7 @@ from ..errors import GreedyPerspectivesError
 from ..scenario.checks import actor_overlaps
 from ..scenario.describe import describe, summary, text_map
 from .common import Group
+from .worlds import generate_cmd, new_cmd
 
 __all__ = ["scenario", "describe", "text_map"]
 
@@ -26,6 +28,9 @@ __all__ = ["scenario", "describe", "text_map"]
 def scenario() -> None:
     """Inspect and check scenario files (format: docs/scenarios.md)."""
 
+
+scenario.add_command(new_cmd)  # new, generate: docs/worlds.md
+scenario.add_command(generate_cmd)
 
 @scenario.command("show")
 @click.argument("path")
