@@ -29,6 +29,7 @@ import numpy as np
 
 from .. import __version__
 from ..files import write_json_atomic, write_text_atomic
+from ..geometry import SceneGeometry
 from ..metrics import RunMetrics
 from ..planners import PlanResult
 from ..scenario import Scenario
@@ -147,6 +148,9 @@ def run_record(result: PlanResult, metrics: RunMetrics, scenario: Scenario) -> d
         "version": __version__,
         **result.measured,
         "scenario_digest": scenario_digest(scenario),
+        # which scenario, exactly: `view` finds it by path (or name) and checks the geometry hash
+        "scenario_path": str(scenario.path),
+        "geometry": SceneGeometry.from_scenario(scenario).digest(),
     }
     return _clean(rec)
 
