@@ -107,6 +107,9 @@ def test_every_package_of_the_tree_is_in_pyproject_packages():
     found |= {"greedy_perspectives.shaders", "greedy_perspectives.scenarios"}
     found |= {f"greedy_perspectives.scenarios.{d.name}" for d in (ROOT / "scenarios").iterdir()
               if d.is_dir() and (d / "scenario.yaml").is_file()}
+    static = ROOT / "greedy_perspectives" / "viewer" / "static"  # data packages: the page and vendored three.js
+    found |= {".".join(d.relative_to(ROOT).parts) for d in (static, *static.rglob("*"))
+              if d.is_dir() and any(f.is_file() for f in d.iterdir())}
     assert listed == found, (sorted(found - listed), sorted(listed - found))
     assert (ROOT / "LICENSE").read_text().startswith("BSD 3-Clause License\n\nCopyright (c) ")
 
