@@ -140,13 +140,6 @@ def _renderer_pool() -> Iterator[RendererPool]:
 
 
 @pytest.fixture
-def no_pooled_renderers(_renderer_pool: RendererPool) -> None:
-    """Close the session's renderers first (they are made again on next use): for tests that
-    measure the process's memory, so that only their own allocations count."""
-    _renderer_pool.close()
-
-
-@pytest.fixture
 def renderers(_renderer_pool: RendererPool) -> Iterator[Callable[..., Any]]:
     """``get(name, **options)``: the session's renderer of a shipped scenario; every renderer the
     test got is checked for GL errors after it."""

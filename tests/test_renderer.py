@@ -12,8 +12,11 @@ Mesh construction and face areas are in test_geometry.py, the culling maths in t
 
 from __future__ import annotations
 
-import gc
+import json
 import math
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -104,14 +107,6 @@ def assert_cases_equal(renderer: Renderer, cases) -> None:
         bad = np.flatnonzero((got != ref).any(axis=1))
         assert not len(bad), (f"tilt {cam.tilt}, t {t}: {len(bad)} of {len(poses)} views differ, first pose "
                               f"{poses[bad[0]]}: {got[bad[0]]} vs reference {ref[bad[0]]}")
-
-
-def rss_mb() -> float:
-    with open("/proc/self/status") as fh:
-        for line in fh:
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024.0
-    raise AssertionError("no VmRSS in /proc/self/status")
 
 
 # ------------------------------------------------------------------------------------------------
@@ -626,54 +621,35 @@ def test_two_live_renderers_do_not_disturb_each_other(split, split_renderer, sce
 # ------------------------------------------------------------------------------------------------
 
 
+def run_memory_probe(name: str) -> dict:
+    """Run ``tests/memory_probe.py name`` in a fresh interpreter (only the renderer allocates
+    there, not the rest of the suite) and return its JSON answer."""
+    probe = Path(__file__).with_name("memory_probe.py")
+    p = subprocess.run([sys.executable, str(probe), name], capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.gl
 @pytest.mark.slow
-def test_rss_stays_flat_over_hundreds_of_thousands_of_views(split, no_pooled_renderers):
-    # Split: full sweeps of every time step (30 x 30 x 8 states x 15 steps = 108,000 views each).
-    # After one warm-up sweep (GL objects, host buffers, numpy caches) two more sweeps must not
-    # grow the resident set by more than 30 MB: a per-batch leak of even one 400 x 300 x 4 byte
-    # target (0.5 MB) over the 30 batches would exceed a few MB, a per-view leak of 100 bytes 20 MB.
-    sc = split
-    nx, ny = sc.world.shape
-    k = sc.motion.headings
-    sweep = np.array([(x, y, h) for x in range(nx) for y in range(ny) for h in range(k)])
-    poses = state_poses(sc.world, k, sweep)
-    cam = sc.robots[1].camera
-    seen = 0
-    with Renderer(SceneGeometry.from_scenario(sc)) as r:
-        for t in range(sc.horizon):
-            r.counts(cam, poses, t)
-        gc.collect()
-        start = rss_mb()
-        for _ in range(2):
-            for t in range(sc.horizon):
-                seen += int((r.counts(cam, poses, t).sum(axis=1) > 0).sum())
-        gc.collect()
-        growth = rss_mb() - start
-    print(f"RSS growth over {2 * len(sweep) * sc.horizon} views: {growth:.1f} MB")
-    assert seen > 1000
-    assert growth < 30.0, f"RSS grew by {growth:.1f} MB over {2 * len(sweep) * sc.horizon} views"
+def test_rss_stays_flat_over_hundreds_of_thousands_of_views():
+    # Split: two full sweeps of every time step (216,000 views) after a warm-up sweep, in a fresh
+    # process. A clean renderer grows by about 2 MB there; a per-batch leak of one 400 x 300 x 4
+    # byte target (0.5 MB) over the 30 measured batches adds 15 MB, a per-view leak of 100 bytes
+    # requested view 21.6 MB (24 MB measured with one injected by hand): the bound is 15 MB.
+    m = run_memory_probe("sweeps")
+    print(f"RSS growth over {m['views']} views: {m['growth_mb']:.1f} MB")
+    assert m["seen"] > 1000
+    assert m["growth_mb"] < 15.0, f"RSS grew by {m['growth_mb']:.1f} MB over {m['views']} views"
 
 
-def test_creating_and_closing_renderers_does_not_leak(split, no_pooled_renderers):
+@pytest.mark.gl
+def test_creating_and_closing_renderers_does_not_leak():
     # One live Split renderer that has rendered costs about 10 MB of RSS (GL objects, llvmpipe
-    # buffers): 20 leaked ones would add about 200 MB. Bound: 30 MB over 20 cycles.
-    sc = split
-    geo = SceneGeometry.from_scenario(sc)
-    cam = sc.robots[1].camera
-    poses = state_poses(sc.world, 8, sample_states(sc, 2, 100, np.random.default_rng(2)))
-    with Renderer(geo) as r:  # warm-up: driver, shader compiler
-        r.counts(cam, poses, 2)
-    gc.collect()
-    start = rss_mb()
-    for _ in range(20):
-        r = Renderer(geo)
-        r.counts(cam, poses, 2)
-        r.counts(cam, poses[:3], 2, reference=True)
-        r.close()
-    gc.collect()
-    growth = rss_mb() - start
-    print(f"RSS growth over 20 renderers: {growth:.1f} MB")
-    assert growth < 30.0, f"RSS grew by {growth:.1f} MB over 20 renderers"
+    # buffers): 20 leaked ones would add about 200 MB. Bound: 30 MB over 20 cycles, fresh process.
+    m = run_memory_probe("renderers")
+    print(f"RSS growth over 20 renderers: {m['growth_mb']:.1f} MB")
+    assert m["growth_mb"] < 30.0, f"RSS grew by {m['growth_mb']:.1f} MB over 20 renderers"
 
 
 # ------------------------------------------------------------------------------------------------
