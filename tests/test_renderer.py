@@ -635,7 +635,7 @@ def run_memory_probe(name: str) -> dict:
 def test_rss_stays_flat_over_hundreds_of_thousands_of_views():
     # Split: two full sweeps of every time step (216,000 views) after a warm-up sweep, in a fresh
     # process. A clean renderer grows by about 2 MB there; a per-batch leak of one 400 x 300 x 4
-    # byte target (0.5 MB) over the 30 measured batches adds 15 MB, a per-view leak of 100 bytes
+    # byte target (0.5 MB) over the 30 measured batches adds 15 MB, a leak of 100 bytes per
     # requested view 21.6 MB (24 MB measured with one injected by hand): the bound is 15 MB.
     m = run_memory_probe("sweeps")
     print(f"RSS growth over {m['views']} views: {m['growth_mb']:.1f} MB")
