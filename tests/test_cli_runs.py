@@ -113,7 +113,7 @@ def test_reproduce_rejects_an_unknown_scenario_with_exit_code_2(tmp_path):
     assert "Invalid value for --only" in r.stderr and not (tmp_path / "x").exists()
 
 
-def test_reproduce_only_takes_repeated_and_comma_separated_names_alike(tmp_path):
+    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s (?:\([\d.]+ min\) )?in all \(([\d.]+) s for the sweep;", text, re.M)
     for only in (["--only", "split,Spilt"], ["--only", "split", "--only", "Spilt"]):
         r = CliRunner().invoke(cli, ["reproduce", *only, "--out", str(tmp_path / "x")])
         assert r.exit_code == 2 and "unknown scenario(s) spilt" in r.stderr, r.output
