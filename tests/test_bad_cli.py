@@ -151,6 +151,13 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("unknown command", ["plann"], 2, "Error: No such command 'plann'. Did you mean 'plan'?"),
     ("unknown backend", ["--gl", "vulkan", "doctor"], 2,
      usage("'--gl'", "unknown OpenGL backend 'vulkan'; expected one of auto, egl, osmesa, glfw or egl:N")),
+    # -- serve's read deadlines (refused before anything binds) --
+    ("serve --read-timeout 0", ["serve", "split", "--read-timeout", "0"], 2,
+     usage("'--read-timeout'", "0 is not in the range x>=1.")),
+    ("serve --read-timeout fraction", ["serve", "split", "--read-timeout", "1.5"], 2,
+     usage("'--read-timeout'", "'1.5' is not a valid integer range.")),
+    ("serve --read-timeout past the limit", ["serve", "split", "--read-timeout", "4000"], 2,
+     "error: --read-timeout must be 1..3600 s (MAX_READ_TIMEOUT), got 4000"),
 ]
 
 

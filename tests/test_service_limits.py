@@ -37,5 +37,8 @@ def test_docs_service_md_lists_the_limits_with_these_values():
                 f"| inline cameras kept in memory | {limits.MAX_INLINE_CAMERAS} per scenario",
                 f"| continuous-pose memo | {limits.MAX_MEMO_POSES:,} entries per camera",
                 f"| concurrent connections | {limits.MAX_CONNECTIONS} ",
+                f"| request head | {limits.HEAD_SECONDS} s from the connection opening",
+                f"| request body | {limits.BODY_SECONDS} s from the head",
+                f"| idle keep-alive | {limits.KEEP_ALIVE_SECONDS} s between requests",
                 f"| graceful shutdown | {limits.GRACEFUL_SECONDS} s "):
         assert row in text, row

@@ -36,11 +36,14 @@ def _service_module() -> ModuleType:
               help="TCP port (0: any free port, printed on start).")
 @click.option("--log-level", default="warning", show_default=True,
               type=click.Choice(["critical", "error", "warning", "info", "debug"]), help="uvicorn's log level.")
-def serve_cmd(scenarios: tuple[str, ...], host: str, port: int, log_level: str) -> None:
+@click.option("--read-timeout", type=click.IntRange(min=1), default=None, metavar="S",
+              help="Seconds a client may take to send a request head, to send its body, and to stay idle "
+                   "between requests (default: 10 s, 30 s and 30 s; at most 3600); later, the connection is closed.")
+def serve_cmd(scenarios: tuple[str, ...], host: str, port: int, log_level: str, read_timeout: int | None) -> None:
     """Serve the reward oracle of SCENARIOS (names or paths) over HTTP/JSON (docs/service.md).
 
     Stops gracefully on SIGTERM or Ctrl-C: in-flight requests finish, then it exits 0.
     """
     o = options()
     _service_module().serve(list(scenarios), host=host, port=port, log_level=log_level, announce=click.echo,
-                            cache_dir=o.cache_dir, backend=o.gl)
+                            cache_dir=o.cache_dir, backend=o.gl, read_timeout=read_timeout)

@@ -30,7 +30,8 @@ One concept a module:
 - :mod:`.errors`: exceptions -> ``ErrorBody`` answers (the status of every refusal);
 - :mod:`.body`: request bodies, bounded before parsing and validated in one pass;
 - :mod:`.app`: :func:`create_app` and the routes (module functions);
-- :mod:`.server`: :func:`load_scenarios`, :func:`bind`, :func:`serve`.
+- :mod:`.deadlines`: uvicorn's HTTP protocol with read deadlines (request head, body);
+- :mod:`.server`: :func:`load_scenarios`, :func:`bind`, :func:`server_config`, :func:`serve`.
 
 The array codec is :mod:`greedy_perspectives.wire`, shared with the client. Every name that was
 importable from the former single module ``service.py`` and is used elsewhere is importable here.

@@ -15,7 +15,9 @@ from ..wire import DEFAULT_PORT
 
 __all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_PENDING_QUERIES", "COALESCE_QUERIES",
            "MAX_RENDER_SIDE", "MAX_ALTITUDE", "MAX_ABS_YAW", "MAX_INLINE_CAMERAS", "MAX_MEMO_POSES",
-           "GRACEFUL_SECONDS", "MAX_CONNECTIONS", "KEEP_ALIVE_SECONDS", "LISTEN_BACKLOG", "START_SECONDS",
+           "GRACEFUL_SECONDS", "MAX_CONNECTIONS", "KEEP_ALIVE_SECONDS", "HEAD_SECONDS", "BODY_SECONDS",
+           "MAX_READ_TIMEOUT",
+           "LISTEN_BACKLOG", "START_SECONDS",
            "LIMITS"]
 
 # DEFAULT_PORT (TCP port of ``serve``) is defined in greedy_perspectives.wire, which the client
@@ -47,6 +49,16 @@ GRACEFUL_SECONDS = 30
 MAX_CONNECTIONS = 1024
 #: s: an idle keep-alive connection stays open this long (clients reuse one per thread).
 KEEP_ALIVE_SECONDS = 30
+#: s: a request's head (request line and headers) must be in within this of the connection opening
+#: or of the request's first byte; later: 408 and the connection is closed (closed silently if no byte
+#: came). A head is a few hundred bytes; without a bound, MAX_CONNECTIONS idle or slow sockets would
+#: make every other request a 503 (service.deadlines).
+HEAD_SECONDS = 10
+#: s: a request's body must be in within this of its head; later: 408, closed. MAX_BODY_BYTES in this
+#: time is ~140 kB/s, far below any link the service is meant for; bounds slow-body sockets as above.
+BODY_SECONDS = 30
+#: s: the most ``serve --read-timeout`` may set the three bounds above to (a bound, not a way round one).
+MAX_READ_TIMEOUT = 3600
 #: connections: the listening socket's backlog (bursts of clients connecting at once).
 LISTEN_BACKLOG = 2048
 #: s: how long the worker may take to make its oracles and GL contexts before start() gives up.
