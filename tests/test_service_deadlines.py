@@ -1,33 +1,40 @@
-"""Read deadlines (service/deadlines.py), against a real ``serve --read-timeout 3`` on 127.0.0.1.
+"""Read deadlines (service/deadlines.py), against a real ``serve --read-timeout 3`` on 127.0.0.1,
+and against uvicorn serving a two-route test app with the same protocol (:func:`server_config`).
 
 Slow sockets (connected and silent, half a request head, half a body) are closed within the bound
 (plus a margin for a loaded 2-core machine), the partial requests with a 408, while a normal client
 is answered; a client that sends its request slowly but within the bounds is served, and its idle
 kept-alive connection is closed after the bound too. Without the deadlines every slow socket stays
-open (uvicorn bounds only idle keep-alive): measured open after 60 s.
+open (uvicorn bounds only idle keep-alive): measured open after 60 s. The clock does not run while
+the server answers: an answer slower than the bound is delivered whole, and a request answered
+before its body is in gets no second answer.
 """
 
 from __future__ import annotations
 
+import asyncio
 import http.client
 import json
 import selectors
 import socket
+import threading
 import time
 from collections.abc import Iterator
+from typing import Any
 
 import numpy as np
 import pytest
 
 from greedy_perspectives.client import OracleClient
 from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.service import bind
+from greedy_perspectives.service.server import server_config
 
 from . import service_support as sup
 
 BOUND = 3.0  # s: --read-timeout of the server below
 MARGIN = 4.0  # s: timers on a loaded 2-core machine fire late, never early
 
-pytestmark = [pytest.mark.slow, pytest.mark.gl]  # a serve subprocess (GL worker), and waits of several seconds
 
 HEAD = b"POST /scenarios/split/densities HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\n"
 
@@ -89,6 +96,8 @@ def wait_closed(socks: dict[socket.socket, str], t0: float, limit: float) -> dic
     return closed
 
 
+@pytest.mark.slow
+@pytest.mark.gl
 def test_fifty_slow_sockets_are_closed_within_the_bound_while_a_normal_request_is_answered(server, split):
     port, url = server
     t0 = time.monotonic()
@@ -107,6 +116,8 @@ def test_fifty_slow_sockets_are_closed_within_the_bound_while_a_normal_request_i
         assert first.startswith(expected) and (expected or not first), (socks[s], first)
 
 
+@pytest.mark.slow
+@pytest.mark.gl
 def test_a_slow_client_within_the_bounds_is_served_and_its_idle_connection_is_closed_after_the_bound(server, split):
     port, _ = server
     rng = np.random.default_rng(3)
@@ -133,3 +144,61 @@ def test_a_slow_client_within_the_bounds_is_served_and_its_idle_connection_is_cl
         assert np.array_equal(sup.bits(got), sup.bits(reference.densities(1, states)))
     idle = wait_closed({s: "kept alive"}, time.monotonic(), BOUND + MARGIN)  # idle keep-alive: closed too
     assert len(idle) == 1 and idle[s][1] == b"" and idle[s][0] >= BOUND - 0.5, idle
+
+
+async def _test_app(scope: dict, receive: Any, send: Any) -> None:
+    """``GET /slow``: answers after 2 s without reading anything; ``POST /early``: answers at once,
+    without reading the body."""
+    if scope["type"] != "http":
+        return
+    if scope["path"] == "/slow":
+        await asyncio.sleep(2.0)
+    await send({"type": "http.response.start", "status": 200, "headers": [(b"content-length", b"2")]})
+    await send({"type": "http.response.body", "body": b"ok"})
+
+
+@pytest.fixture
+def test_server() -> Iterator[int]:
+    """``_test_app`` served with ``server_config(read_timeout=1)`` from a thread; yields the port."""
+    import uvicorn
+
+    srv = uvicorn.Server(server_config(_test_app, read_timeout=1))
+    sock = bind("127.0.0.1", 0)
+    thread = threading.Thread(target=srv.run, kwargs={"sockets": [sock]}, daemon=True)
+    thread.start()
+    while not srv.started:
+        time.sleep(0.01)
+    try:
+        yield sock.getsockname()[1]
+    finally:
+        srv.should_exit = True
+        thread.join(10)
+        sock.close()
+
+
+def read_all(s: socket.socket, limit: float = 1 + MARGIN) -> tuple[bytes, float]:
+    """Everything the server writes until it closes ``s`` (or ``limit`` s), and when it closed."""
+    t0, out = time.monotonic(), b""
+    s.settimeout(limit)
+    while True:
+        data = s.recv(4096)
+        if not data:
+            return out, time.monotonic() - t0
+        out += data
+
+
+def test_an_answer_slower_than_the_bound_is_delivered_and_a_half_sent_next_request_then_gets_408(test_server):
+    with socket.create_connection(("127.0.0.1", test_server)) as s:
+        s.sendall(b"GET /slow HTTP/1.1\r\nHost: x\r\n\r\nGET /slow HTTP/1.1\r\nHost:")  # pipelined, half
+        out, at = read_all(s)
+    first, second = out.split(b"HTTP/1.1 ")[1:]
+    assert first.startswith(b"200 OK") and first.endswith(b"ok") and second.startswith(b"408 Request Timeout"), out
+    assert 2.0 <= at <= 3.0 + MARGIN, at  # the answer after 2 s (not cut at 1 s), then the next head's bound
+
+
+def test_a_request_answered_before_its_body_is_in_gets_no_second_answer(test_server):
+    with socket.create_connection(("127.0.0.1", test_server)) as s:
+        s.sendall(b"POST /early HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{")
+        out, at = read_all(s)
+    assert out.count(b"HTTP/1.1 ") == 1 and out.startswith(b"HTTP/1.1 200 OK\r\n"), out
+    assert 1.0 - 0.5 <= at <= 1.0 + MARGIN, at

@@ -23,8 +23,9 @@ slowly, is served.
 :func:`deadline_protocol` makes the protocol class with given bounds, for ``uvicorn.Config(http=...)``
 (:func:`greedy_perspectives.service.server.server_config`). It is a subclass of the protocol that
 ``http="auto"`` selects when httptools is installed (it is in the ``service`` extra); it overrides
-only the parser callbacks ``on_message_begin``, ``on_headers_complete``, ``on_message_complete``
-and the ``asyncio.Protocol`` methods, each calling uvicorn's first.
+the parser callbacks ``on_message_begin``, ``on_headers_complete``, ``on_message_complete``, the
+``asyncio.Protocol`` methods, ``on_response_complete`` and ``handle_websocket_upgrade``, each
+calling uvicorn's too.
 """
 
 from __future__ import annotations
@@ -90,6 +91,11 @@ class DeadlineProtocol(HttpToolsProtocol):
     def on_message_complete(self) -> None:
         super().on_message_complete()
         self._wait_for("")
+
+    def on_response_complete(self) -> None:
+        super().on_response_complete()  # arms uvicorn's keep-alive timer, unless a pipelined request starts
+        if self._waiting_for:  # but a next request is being read already: its deadline holds, not keep-alive's
+            self._unset_keepalive_if_required()
 
     # the timer
     def _wait_for(self, what: str) -> None:
