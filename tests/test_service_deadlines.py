@@ -32,7 +32,7 @@ from greedy_perspectives.service.server import server_config
 
 from . import service_support as sup
 
-BOUND = 3.0  # s: --read-timeout of the server below
+BOUND = 3  # s: --read-timeout of the server below
 MARGIN = 4.0  # s: timers on a loaded 2-core machine fire late, never early
 
 
