@@ -140,9 +140,9 @@ def test_a_slow_client_within_the_bounds_is_served_and_its_idle_connection_is_cl
     assert reply.status == 200, reply.read()[:200]
     got = np.array(json.loads(reply.read())["views"][0], dtype=np.float32)
     reply.close()
+    idle = wait_closed({s: "kept alive"}, time.monotonic(), BOUND + MARGIN)  # idle keep-alive: closed too
     with RewardOracle(split, cache_dir=False, quiet=True) as reference:
         assert np.array_equal(sup.bits(got), sup.bits(reference.densities(1, states)))
-    idle = wait_closed({s: "kept alive"}, time.monotonic(), BOUND + MARGIN)  # idle keep-alive: closed too
     assert len(idle) == 1 and idle[s][1] == b"" and idle[s][0] >= BOUND - 0.5, idle
 
 
