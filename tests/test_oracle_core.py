@@ -20,7 +20,7 @@ from greedy_perspectives import rewards
 from greedy_perspectives import scenario as scenario_mod
 from greedy_perspectives.camera import state_poses
 from greedy_perspectives.oracle import DensityOracle, RewardOracle, marginal_gain, view_reward
-from greedy_perspectives.oracle.core import CODE_FILES, code_digest
+from greedy_perspectives.oracle.core import CODE_FILES, _pose_key, _pose_keys, code_digest
 from greedy_perspectives.render.programs import shader_digest
 
 from .oracle_world import TIMES, states_near_actors
@@ -376,3 +376,13 @@ def test_code_files_cover_every_package_module_the_renderer_uses():
                 target = rel if mod.is_dir() else rel + ".py"
                 assert target in CODE_FILES or target in excluded or rel in excluded, (
                     f"{name} imports {target}: add it to CODE_FILES or explain the exclusion")
+
+
+def test_pose_keys_in_one_pass_are_the_bytes_of_one_key_per_pose():
+    rng = np.random.default_rng(5)
+    poses = rng.uniform(-40, 40, (300, 4))
+    poses[0] = [-0.0, 0.0, 1e-300, -3.0]  # signed zero and a subnormal keep their own bytes
+    keys = _pose_keys(7, poses)
+    assert keys == [_pose_key(7, p) for p in poses] and len(set(keys)) == 300
+    assert _pose_keys(7, poses.astype(np.float32)) == [_pose_key(7, p) for p in poses.astype(np.float32)]
+    assert _pose_keys(7, poses[:0]) == [] and _pose_keys(8, poses[:1]) != _pose_keys(7, poses[:1])

@@ -123,6 +123,15 @@ def _pose_key(t: int, pose: np.ndarray) -> bytes:
     return np.concatenate([[float(t)], np.asarray(pose, dtype=np.float64)]).tobytes()
 
 
+def _pose_keys(t: int, poses: np.ndarray) -> list[bytes]:
+    """:func:`_pose_key` of every row of ``poses (n, 4)`` at step ``t``, the same bytes, in one numpy
+    pass (one ``(n, 5) float64`` array viewed as n 40-byte records) instead of one call per pose."""
+    rows = np.empty((len(poses), 5), dtype=np.float64)
+    rows[:, 0] = float(t)
+    rows[:, 1:] = poses
+    return rows.view(np.dtype((np.void, rows.itemsize * 5))).ravel().tolist()
+
+
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
@@ -270,7 +279,7 @@ class RewardOracle:
                 return self._posed_densities_at(cam, poses, placed, inside)
             t = step
         table = self._table(cam, inside)
-        keys = [_pose_key(int(t), p) for p in poses]
+        keys = _pose_keys(int(t), poses)
         missing = [i for i, k in enumerate(keys) if k not in table.poses]
         if missing and self._refresh(table):
             missing = [i for i, k in enumerate(keys) if k not in table.poses]
