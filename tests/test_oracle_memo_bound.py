@@ -2,6 +2,8 @@
 made the next miss reload every pose chunk on disk, so the bound undid itself: latency 111 ms ->
 3 s per 4,096-pose request after 1M poses, RSS 186 -> 342 MB over 409,600 poses).
 
+Two tests: the fast one below, and one over 2,002,944 poses (its bounds are stated above it).
+
 Stated bound: over 98,304 distinct poses in 96 requests of 1,024, clearing the memo past 16,384
 entries as the service worker does (``_housekeep``), no entry is ever reloaded from disk
 (``stats.disk_loaded`` stays 0: the reload was the whole latency of the defect), the memo never
