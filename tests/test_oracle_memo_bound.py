@@ -87,14 +87,16 @@ def test_two_million_poses_keep_latency_and_memory_flat_with_the_disk_cache_on(s
     cam = split.robots[0].camera
     rng = np.random.default_rng(2)
     cpu: list[float] = []
+    wall: list[float] = []  # reported, not asserted (the machine is shared)
     rss_at_clear: list[float] = []
     with RewardOracle(split, cache_dir=tmp_path / "cache", renderer=split_renderer, quiet=True) as o:
         o.densities_at(cam, _blind_poses(split, rng, 8), 0)  # warm-up: the table and the store's folder
         for k in range(BIG_REQUESTS):
             poses = _blind_poses(split, rng, BIG_BATCH)
-            t0 = time.process_time()
+            t0, w0 = time.process_time(), time.perf_counter()
             d = o.densities_at(cam, poses, k % split.horizon)
             cpu.append(time.process_time() - t0)
+            wall.append(time.perf_counter() - w0)
             assert not d.any()  # blind: answered without drawing
             if k >= WINDOW:
                 first = float(np.median(cpu[:WINDOW]))
@@ -107,7 +109,8 @@ def test_two_million_poses_keep_latency_and_memory_flat_with_the_disk_cache_on(s
         assert o.stats.misses == BIG_REQUESTS * BIG_BATCH + 8 >= 2_000_000
     shutil.rmtree(tmp_path / "cache")
     first, last = float(np.median(cpu[:WINDOW])), float(np.median(cpu[-WINDOW:]))
-    figures = (f"CPU per request: first {first * 1e3:.1f} ms, last {last * 1e3:.1f} ms (median of {WINDOW}); RSS "
+    figures = (f"CPU per request: first {first * 1e3:.1f} ms, last {last * 1e3:.1f} ms (median of {WINDOW}; wall "
+               f"{np.median(wall[:WINDOW]) * 1e3:.1f} -> {np.median(wall[-WINDOW:]) * 1e3:.1f} ms); RSS "
                f"after clearings {rss_at_clear[0]:.0f} -> {rss_at_clear[-1]:.0f} MB ({len(rss_at_clear)} clearings)")
     print(figures)
     assert len(rss_at_clear) >= 13  # one per 33 requests
