@@ -20,6 +20,7 @@ from typing import Any
 from ..errors import GreedyPerspectivesError
 from ..scenario import Scenario
 from .app import create_app
+from .deadlines import deadline_protocol  # needs httptools (the service extra): a missing one is named on import
 from .limits import (
     BODY_SECONDS,
     DEFAULT_PORT,
@@ -81,8 +82,6 @@ def server_config(app: Any, log_level: str = "warning", read_timeout: int | None
     ``BODY_SECONDS`` for its body, ``KEEP_ALIVE_SECONDS`` idle between requests; ``read_timeout``
     (s, 1..MAX_READ_TIMEOUT) replaces all three (``serve --read-timeout``)."""
     import uvicorn
-
-    from .deadlines import deadline_protocol
 
     head, body, idle = _read_deadlines(read_timeout)
     return uvicorn.Config(app, log_level=log_level, timeout_graceful_shutdown=GRACEFUL_SECONDS,
