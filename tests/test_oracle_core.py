@@ -362,7 +362,8 @@ def test_code_files_cover_every_package_module_the_renderer_uses():
                 "render/context.py", "render/palette.py",  # GL context creation; colours of images only
                 "render/programs.py",  # shader loading: the shader digest is in the key
                 "rewards.py", "oracle/protocol.py",  # reward maths on top of answers; the interface types
-                "oracle/store.py"}  # the chunk file format: its own magic and header checks
+                "oracle/store.py",  # the chunk file format: its own magic and header checks
+                "oracle/pool.py"}  # runs renderer.py's counts in a second process (test_oracle_pool.py: equal)
     root = Path(greedy_perspectives.__file__).parent
     for name in CODE_FILES:
         pkg = (root / name).parent

@@ -54,6 +54,7 @@ from ..render.programs import shader_digest
 from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
+from .pool import RenderPool
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
 
@@ -131,13 +132,18 @@ class RewardOracle:
     :class:`~greedy_perspectives.render.Renderer`, which is created on the first cache miss and
     owned by the oracle (close it with :meth:`close` or use the oracle as a context manager).
     ``renderer``: use this renderer instead (it must draw the same geometry); the oracle does not
-    close it. ``quiet``: log no warnings.
+    close it. ``quiet``: log no warnings. ``render_processes=2``: a query's misses of several time
+    steps are rendered half in a helper process (:mod:`.pool`; the same answers bit for bit).
     """
 
     def __init__(self, scenario: Scenario, cache_dir: str | os.PathLike | None | bool = None,
                  backend: str | None = None, reduction: str = "readback", quiet: bool = False,
-                 renderer: Renderer | None = None):
+                 renderer: Renderer | None = None, render_processes: int = 1):
+        if render_processes not in (1, 2):
+            raise ValueError(f"render_processes must be 1 or 2, got {render_processes!r}")
         self.scenario = scenario
+        self._render_processes = render_processes
+        self._pool: RenderPool | None = None
         self.geometry = SceneGeometry.from_scenario(scenario)
         self.stats = OracleStats()
         self._backend = backend
@@ -245,9 +251,10 @@ class RewardOracle:
         self.stats.misses += n_missing
         if n_missing:
             miss = states[~known]
-            for tt in np.unique(miss[:, 3]):  # one render batch per time step, each state once
-                sel = np.unique(miss[miss[:, 3] == tt][:, :3], axis=0)
-                values = self._render(camera, state_poses(self.scenario.world, self._shape[3], sel), int(tt), inside)
+            steps = np.unique(miss[:, 3])  # one render batch per time step, each state once
+            sels = [np.unique(miss[miss[:, 3] == tt][:, :3], axis=0) for tt in steps]
+            jobs = [(state_poses(self.scenario.world, self._shape[3], sel), int(tt)) for sel, tt in zip(sels, steps)]
+            for sel, tt, values in zip(sels, steps, self._render_jobs(camera, jobs, inside), strict=True):
                 table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
                 table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
                 full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
@@ -367,11 +374,22 @@ class RewardOracle:
         return rgb
 
     def _render(self, camera: Camera, poses: np.ndarray, t: int, inside: str) -> np.ndarray:
+        return self._render_jobs(camera, [(poses, t)], inside)[0]
+
+    def _render_jobs(self, camera: Camera, jobs: list[tuple[np.ndarray, int]], inside: str) -> list[np.ndarray]:
+        """Densities of each ``(poses, t)`` job (both processes with ``render_processes=2``)."""
         t0 = time.perf_counter()
-        counts = self.renderer.counts(camera, poses, t, inside=inside)
+        if self._render_processes == 2 and len(jobs) > 1 and self._pool is None:
+            self._pool = RenderPool(self.geometry, backend=self._backend, reduction=self._reduction)
+
+        def here(cam: Camera, poses: np.ndarray, t: int, ins: str) -> np.ndarray:
+            return self.renderer.counts(cam, poses, t, inside=ins)
+
+        counts = self._pool.counts(camera, jobs, inside, here) if self._pool is not None else [
+            here(camera, p, t, inside) for p, t in jobs]
         self.stats.render_seconds += time.perf_counter() - t0
-        self.stats.render_calls += 1
-        return (counts * camera.count_scale / self.face_areas).astype(np.float32)
+        self.stats.render_calls += len(jobs)
+        return [(c * camera.count_scale / self.face_areas).astype(np.float32) for c in counts]
 
     # -- memo and disk --------------------------------------------------------------------------
 
@@ -472,6 +490,9 @@ class RewardOracle:
         if self._renderer is not None and self._owns_renderer:
             self._renderer.close()
         self._renderer = None
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
 
     def __enter__(self) -> RewardOracle:
         return self

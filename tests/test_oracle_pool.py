@@ -1,0 +1,94 @@
+"""The second render process (oracle/pool.py): the job order, answers equal bit for bit to one
+process, and a helper that dies mid-run.
+
+Each test that renders in two processes starts a real helper (``python -m``, its own EGL context;
+about 1 s) and compares against a one-process oracle on the same states.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+import pytest
+
+from greedy_perspectives.oracle import RewardOracle
+from greedy_perspectives.oracle.pool import MIN_POSES, job_order
+from greedy_perspectives.planners import plan
+
+from .oracle_world import states_near_actors
+
+
+def test_jobs_go_out_largest_first_with_ties_by_index():
+    assert job_order([5, 3, 3, 1]) == [0, 1, 2, 3]
+    assert job_order([1, 3, 5, 3]) == [2, 1, 3, 0]
+    assert job_order([4, 4]) == [0, 1]
+    assert job_order([]) == []
+
+
+def _many_steps(sc, n_per_step: int) -> np.ndarray:
+    """States at every time step, half near the actors (so real views are rasterised)."""
+    st = states_near_actors(sc, tuple(range(sc.horizon)), n_per_step, seed=3)
+    assert len(np.unique(st[:, 3])) == sc.horizon
+    return st
+
+
+def test_two_processes_answer_bit_for_bit_as_one(split):
+    st = _many_steps(split, 300)
+    assert len(st) >= MIN_POSES
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = [one.densities(r, st) for r in (0, 1)]  # tilt 1.2 and 1.4
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        got = [two.densities(r, st) for r in (0, 1)]
+        assert two._pool is not None and two._pool.jobs_there > 0  # the helper did render
+        assert two.stats.render_calls == 2 * split.horizon
+    for w, g in zip(want, got, strict=True):
+        assert w.dtype == g.dtype and np.array_equal(w, g)
+        assert (w > 0).any()
+
+
+def test_a_plan_with_two_render_processes_equals_the_plan_with_one(split):
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        a = plan("sequential", split, one, start=0)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        b = plan("sequential", split, two, start=0)
+        assert two._pool is not None and two._pool.jobs_there > 0
+    assert np.array_equal(a.view_reward, b.view_reward)
+    for ra, rb in zip(a.robots, b.robots, strict=True):
+        assert np.array_equal(ra.states, rb.states) and np.array_equal(ra.densities, rb.densities)
+
+
+def test_a_helper_that_dies_is_replaced_by_this_process_with_the_same_answers(split, caplog):
+    caplog.set_level(logging.WARNING, logger="greedy_perspectives.oracle")
+    st = _many_steps(split, 600)  # the second query's 7 steps still hold >= MIN_POSES unique states
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, st)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        first = two.densities(1, st[st[:, 3] < 8])  # starts the helper
+        pool = two._pool
+        assert pool is not None and pool.alive
+        pool._proc.kill()
+        pool._proc.wait()
+        got = two.densities(1, st)
+        assert not pool.alive
+    assert np.array_equal(first, want[st[:, 3] < 8])
+    assert np.array_equal(got, want)
+    msgs = [r.getMessage() for r in caplog.records if r.name == "greedy_perspectives.oracle"]
+    assert any("render helper process failed" in m and "same answers" in m for m in msgs), msgs
+
+
+def test_small_queries_stay_in_this_process_and_close_is_idempotent(split):
+    st = states_near_actors(split, (0, 1), 20, seed=4)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        two.densities(1, st)
+        pool = two._pool
+        assert pool is not None and pool.jobs_there == 0  # 40 poses < MIN_POSES: rendered here
+    two.close()
+    two.close()
+    assert not pool.alive
+
+
+@pytest.mark.parametrize("bad", [0, 3, -1, "2"])
+def test_render_processes_other_than_1_or_2_is_a_value_error(split, bad):
+    with pytest.raises(ValueError, match="render_processes must be 1 or 2"):
+        RewardOracle(split, cache_dir=False, render_processes=bad)
