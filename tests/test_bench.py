@@ -15,7 +15,7 @@ RENDER_KEYS = {"naive_states_per_s", "states_per_s", "ratio", "ratio_per_round",
                "sample_states", "rounds", "counts_equal_reference", "backend", "renderer"}
 PLAN_KEYS = {"scenario", "planner", "start", "robots", "cold_seconds", "warm_disk_seconds", "warm_memory_seconds",
              "states_explored", "authors_cpp_seconds", "authors_cpp_seconds_source", "same_plan_from_disk_cache",
-             "warm_disk_misses", "rounds"}
+             "warm_disk_misses", "rounds", "cold_two_process_seconds", "two_process_speedup", "same_plan_two_processes"}
 SERVICE_KIND_KEYS = {"inprocess_views_per_s", "http_views_per_s", "http_base64_views_per_s", "http_json_views_per_s",
                      "http_clients_views_per_s", "ratio", "ratio_base64", "ratio_json", "ratio_per_round",
                      "cold_inprocess_views_per_s", "cold_http_views_per_s", "cold_ratio", "bit_equal"}
@@ -65,7 +65,9 @@ def test_plan_record_keys_and_the_warm_disk_cache_replays_the_plan():
     assert (r["scenario"], r["planner"], r["start"], r["robots"]) == ("split", "sequential", 0, 4)
     assert r["authors_cpp_seconds"] == bench.AUTHORS_SPLIT_SECONDS and r["states_explored"] > 0
     assert "recorded reference" in r["authors_cpp_seconds_source"] and "issue 4" in r["authors_cpp_seconds_source"]
-    assert _positive(r["cold_seconds"], r["warm_disk_seconds"], r["warm_memory_seconds"])
+    assert _positive(r["cold_seconds"], r["warm_disk_seconds"], r["warm_memory_seconds"], r["cold_two_process_seconds"])
+    assert r["same_plan_two_processes"] is True
+    assert r["two_process_speedup"] == round(r["cold_seconds"] / r["cold_two_process_seconds"], 3)
 
 
 @pytest.mark.gl
@@ -92,7 +94,8 @@ def _rounds(monkeypatch, results):
 
 
 def _round(same=True, misses=0, states=100):
-    return {"cold": 2.0, "memory": 0.1, "disk": 0.5, "disk_misses": misses, "states": states, "same": same}
+    return {"cold": 2.0, "memory": 0.1, "disk": 0.5, "disk_misses": misses, "states": states, "same": same,
+            "cold_two": 1.0, "same_two": same}
 
 
 def test_plan_exactness_flags_hold_over_every_round_not_just_the_last(monkeypatch):
@@ -104,6 +107,7 @@ def test_plan_exactness_flags_hold_over_every_round_not_just_the_last(monkeypatc
     _rounds(monkeypatch, [_round(), _round()])
     r = bench.bench_plan("split", rounds=2)
     assert r["same_plan_from_disk_cache"] is True and r["warm_disk_misses"] == 0 and r["cold_seconds"] == 2.0
+    assert r["cold_two_process_seconds"] == 1.0 and r["two_process_speedup"] == 2.0
     assert "speedup_vs_authors_cold" not in r  # no ratio to a number this run did not measure
     _rounds(monkeypatch, [_round(states=100), _round(states=101)])
     with pytest.raises(ValueError, match="different numbers of states"):
@@ -124,7 +128,10 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     from greedy_perspectives.bench.render import bench_sweeps, scenario_records
 
     res = bench_sweeps(("split", "merge"), steps=2)
-    assert set(res) == {"sweeps", "sweep_steps", "renderer"}
+    assert set(res) == {"sweeps", "sweep_steps", "renderer", "two_process"}
+    tp = res["two_process"]
+    assert tp["scenario"] == "split" and tp["states"] == 30 * 30 * 8 * 15 and tp["equal"] is True
+    assert tp["speedup"] == round(tp["two_processes"] / tp["one_process"], 3) and _positive(tp["one_process"])
     assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
     assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
     # the extra keys sit beside the scenario records; scenario_records drops them again
@@ -138,6 +145,8 @@ def test_sweeps_default_to_the_five_paper_scenarios(monkeypatch):
 
     seen = []
     monkeypatch.setattr(R, "_sweep_one", lambda name, steps, backend: (seen.append((name, steps)) or 1.0, "gpu"))
+    monkeypatch.setattr(R, "two_process_sweep", lambda backend: {"speedup": 1.5})
     res = R.bench_sweeps(steps=2)
     assert seen == [(n, 2) for n in PAPER_SCENARIOS] and len(seen) == 5
-    assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu"}
+    assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu",
+                   "two_process": {"speedup": 1.5}}

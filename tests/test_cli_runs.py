@@ -41,6 +41,19 @@ def test_plan_json_prints_exactly_the_record_it_writes(tmp_path, cache):
     assert r.stdout == json.dumps(json.loads(text), sort_keys=True) + "\n"
 
 
+def test_plan_with_two_render_processes_prints_the_same_run(tmp_path):
+    def run(procs: str) -> dict:
+        r = CliRunner().invoke(cli, ["--cache-dir", str(tmp_path / procs), "plan", "split", "--json",
+                                     "--render-processes", procs])
+        assert r.exit_code == 0, r.output
+        return json.loads(r.stdout)
+
+    one, two = run("1"), run("2")
+    timing = {k for k in one if "seconds" in k or k in ("timings", "wall_seconds")}
+    assert {k: v for k, v in one.items() if k not in timing} == {k: v for k, v in two.items() if k not in timing}
+    assert one["per_robot_view_reward"] > 0
+
+
 def test_the_mean_row_over_several_starts():
     recs = [{"per_robot_view_reward": 1.0, "collision_rate": 0}, {"per_robot_view_reward": 2.0, "collision_rate": 1}]
     assert _mean_row(recs) == " mean          1.5  0.5   (pstdev 0.5 over 2 starts)"
@@ -50,6 +63,7 @@ def test_the_mean_row_over_several_starts():
     (["--start", "12"], "Error: Invalid value for --start: start configurations are 0..9; got '12'"),
     (["--start", "a-b"], "Error: Invalid value for --start: expected 'all', K, K-L or K,L,...; got 'a-b'"),
     (["--planner", "greedy"], "Error: Invalid value for '--planner': 'greedy' is not one of"),
+    (["--render-processes", "3"], "Error: Invalid value for '--render-processes': 3 is not in the range 1<=x<=2."),
 ])
 def test_plan_usage_errors_exit_2_and_name_the_option(args, error):
     r = CliRunner().invoke(cli, ["plan", "split", *args])

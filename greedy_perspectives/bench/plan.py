@@ -4,7 +4,10 @@ Each round plans in a fresh temporary cache folder: cold (new oracle, new GL con
 folder), warm in memory (the same oracle plans again) and warm on disk (a new oracle on the
 folder the cold run filled). The warm-disk plan must equal the cold one bit for bit
 (``same_plan_from_disk_cache``, true only if it did in every round) and render nothing
-(``warm_disk_misses``: the most of any round, so 0 means none in every round).
+(``warm_disk_misses``: the most of any round, so 0 means none in every round). Each round also
+plans cold with a second render process (``render_processes=2``, :mod:`greedy_perspectives.oracle.pool`,
+helper start-up included): ``cold_two_process_seconds``, ``two_process_speedup`` (cold one process
+/ cold two, medians of the same rounds) and ``same_plan_two_processes`` (equal in every round).
 
 The authors' C++ time on Split is not measured here: ``authors_cpp_seconds`` is a recorded
 reference, reported with its source (``authors_cpp_seconds_source``), and no ratio is formed
@@ -48,7 +51,13 @@ def _one_round(sc: scenario_mod.Scenario, planner: str, start: int, backend: str
             again = plan(planner, sc, oracle, start)
             disk_misses = oracle.stats.misses
         disk = time.perf_counter() - t2
-    return {"cold": cold, "memory": memory, "disk": disk, "disk_misses": disk_misses,
+    t3 = time.perf_counter()  # cold again, in a fresh folder, with a second render process
+    with tempfile.TemporaryDirectory() as tmp2, RewardOracle(sc, cache_dir=tmp2, backend=backend,
+                                                             render_processes=2) as oracle:
+        two = plan(planner, sc, oracle, start)
+        cold_two = time.perf_counter() - t3
+    return {"cold": cold, "memory": memory, "disk": disk, "disk_misses": disk_misses, "cold_two": cold_two,
+            "same_two": bool(np.array_equal(res.view_reward, two.view_reward)),
             "states": sum(rp.states_explored for rp in res.robots),
             "same": bool(np.array_equal(res.view_reward, again.view_reward))}
 
@@ -77,6 +86,9 @@ def bench_plan(name: str = "split", start: int = 0, planner: str = "sequential",
     return {
         "scenario": name, "planner": planner, "start": start, "robots": sc.n_robots,
         "cold_seconds": round(cold_s, 3),
+        "cold_two_process_seconds": round(statistics.median(run["cold_two"] for run in runs), 3),
+        "two_process_speedup": round(cold_s / statistics.median(run["cold_two"] for run in runs), 3),
+        "same_plan_two_processes": all(run["same_two"] for run in runs),
         "warm_disk_seconds": round(statistics.median(run["disk"] for run in runs), 3),
         "warm_memory_seconds": round(statistics.median(run["memory"] for run in runs), 3),
         "states_explored": int(states.pop()),

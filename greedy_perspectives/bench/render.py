@@ -10,7 +10,9 @@ are reported, so a noisy shared machine slows them alike.
 With ``sweep_steps`` > 0 (the CLI's default), :func:`bench_sweeps` adds two keys beside the
 scenarios: ``sweeps`` (paper scenario -> whole-step sweep states/s: every grid state of robot 1's
 camera at ``sweep_steps`` evenly spaced time steps, one :meth:`Renderer.counts` call per step, one
-timed pass after a warm-up) and ``renderer`` (the driver's ``GL_RENDERER`` string).
+timed pass after a warm-up), ``renderer`` (the driver's ``GL_RENDERER`` string) and
+``two_process`` (:func:`two_process_sweep`: Split's every state of every step through the oracle
+with one and with two render processes).
 """
 
 from __future__ import annotations
@@ -28,10 +30,10 @@ from ..runs.inputs import InputError
 from ..scenario import Camera
 from .common import Progress, sample_states, timed
 
-__all__ = ["bench_render", "bench_sweeps", "scenario_records"]
+__all__ = ["bench_render", "bench_sweeps", "scenario_records", "two_process_sweep"]
 
 #: The keys :func:`bench_render` adds beside the scenario records when ``sweep_steps`` > 0.
-EXTRA_KEYS = ("sweeps", "sweep_steps", "renderer")
+EXTRA_KEYS = ("sweeps", "sweep_steps", "renderer", "two_process")
 
 #: Planning-path passes per timed round (one pass over ``sample`` states is too short to time).
 REPEATS = 10
@@ -143,6 +145,30 @@ def _sweep_one(name: str, steps: int, backend: str | None) -> tuple[float, str]:
         return round(len(ts) * len(case.sweep_poses) / seconds, 1), str(r.info["renderer"])
 
 
+def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None = None) -> dict:
+    """Every state of every time step of ``name`` for robot 1's camera, as one oracle query (no
+    disk cache), with one and with two render processes, interleaved over ``rounds``: medians of
+    states/s, their ratio and whether the answers were equal bit for bit. The helper's start-up is
+    not timed (a warm-up query starts it), as the planner's oracle lives for many queries."""
+    from ..oracle import RewardOracle
+
+    sc = scenario_mod.load(name)
+    nx, ny, k = sc.world.shape + (sc.motion.headings,)
+    g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(k), np.arange(sc.horizon), indexing="ij"),
+                 axis=-1).reshape(-1, 4)
+    rate: dict[int, list[float]] = {1: [], 2: []}
+    answers: dict[int, np.ndarray] = {}
+    for _ in range(rounds):
+        for procs in (1, 2):
+            with RewardOracle(sc, cache_dir=False, backend=backend, quiet=True, render_processes=procs) as o:
+                o.densities(1, g[::97])  # warm up: context, shaders, the helper
+                seconds = timed(lambda o=o, p=procs: answers.__setitem__(p, o.densities(1, g)))
+            rate[procs].append(len(g) / seconds)
+    one, two = statistics.median(rate[1]), statistics.median(rate[2])
+    return {"scenario": name, "states": len(g), "one_process": round(one, 1), "two_processes": round(two, 1),
+            "speedup": round(two / one, 3), "equal": bool(np.array_equal(answers[1], answers[2])), "rounds": rounds}
+
+
 def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: str | None = None,
                  progress: Progress = None) -> dict:
     """``{"sweeps": {scenario: states/s}, "sweep_steps": steps, "renderer": GL_RENDERER}`` for
@@ -154,7 +180,10 @@ def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: 
         if progress:
             progress(f"sweep {name}: {steps} time steps")
         rates[name], renderer = _sweep_one(name, steps, backend)
-    return {"sweeps": rates, "sweep_steps": steps, "renderer": renderer}
+    if progress:
+        progress("sweep split: every time step, one and two render processes")
+    two = two_process_sweep(backend=backend)
+    return {"sweeps": rates, "sweep_steps": steps, "renderer": renderer, "two_process": two}
 
 
 def scenario_records(res: dict) -> dict:

@@ -45,7 +45,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
               compat: str = "paper", out: PathLike | None = None, cache_dir: PathLike | None = None,
               backend: str | None = None, on_start: Callable[[Scenario], None] | None = None,
               on_record: Callable[[dict], None] | None = None,
-              planner_options: dict[str, Any] | None = None, animate: bool = False) -> list[dict]:
+              planner_options: dict[str, Any] | None = None, animate: bool = False,
+              render_processes: int = 1) -> list[dict]:
     """Plan ``scenario`` (a :class:`Scenario`, a shipped name or a path) with ``planner`` on each
     of ``starts`` (``all``, ``K``, ``K-L``, ``K,L,...`` or a sequence; the formation ignores them)
     and return the run records (``docs/cli.md``), in the order of the starts.
@@ -57,6 +58,7 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     ``on_record(record)`` after each run, as soon as it is written. ``planner_options``: keyword
     arguments of the planner (``receding``: ``window``, ``replan_every``, ``predictor``, ``noise``,
     ``seed``), checked before anything runs (an :class:`InputError` naming the option).
+    ``render_processes``: 1, or 2 for a second render process (the same records).
     """
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}", "planner")
@@ -82,7 +84,7 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     from ..oracle import RewardOracle
 
     records = []
-    with RewardOracle(sc, cache_dir=cache_dir, backend=backend) as oracle:
+    with RewardOracle(sc, cache_dir=cache_dir, backend=backend, render_processes=render_processes) as oracle:
         log.debug("plan %s: oracle cache %s", sc.name, oracle.cache_dir or "in memory only")
         for k in ks:
             result, metrics = run_plan(sc, oracle, planner, k, compat=compat, **opts)
