@@ -48,9 +48,10 @@ def test_plan_with_two_render_processes_prints_the_same_run(tmp_path):
         assert r.exit_code == 0, r.output
         return json.loads(r.stdout)
 
-    one, two = run("1"), run("2")
+    one, two, auto = run("1"), run("2"), run("auto")
     timing = {k for k in one if "seconds" in k or k in ("timings", "wall_seconds")}
     assert {k: v for k, v in one.items() if k not in timing} == {k: v for k, v in two.items() if k not in timing}
+    assert {k: v for k, v in one.items() if k not in timing} == {k: v for k, v in auto.items() if k not in timing}
     assert one["per_robot_view_reward"] > 0
 
 
@@ -63,7 +64,7 @@ def test_the_mean_row_over_several_starts():
     (["--start", "12"], "Error: Invalid value for --start: start configurations are 0..9; got '12'"),
     (["--start", "a-b"], "Error: Invalid value for --start: expected 'all', K, K-L or K,L,...; got 'a-b'"),
     (["--planner", "greedy"], "Error: Invalid value for '--planner': 'greedy' is not one of"),
-    (["--render-processes", "3"], "Error: Invalid value for '--render-processes': 3 is not in the range 1<=x<=2."),
+    (["--render-processes", "3"], "Error: Invalid value for '--render-processes': '3' is not one of 'auto', '1', '2'."),
 ])
 def test_plan_usage_errors_exit_2_and_name_the_option(args, error):
     r = CliRunner().invoke(cli, ["plan", "split", *args])

@@ -77,14 +77,15 @@ def _mean_row(records: list[dict]) -> str:
 @click.option("--noise", type=float, default=0.5, show_default=True,
               help="receding, noisy: position noise in m at one step ahead (grows with sqrt(steps)).")
 @click.option("--seed", type=int, default=0, show_default=True, help="receding, noisy: random seed.")
-@click.option("--render-processes", type=click.IntRange(1, 2), default=1, show_default=True,
+@click.option("--render-processes", type=click.Choice(["auto", "1", "2"]), default="auto", show_default=True,
               help="Render each query's time steps in this many processes (2: a helper process uses the "
-                   "second core; the same plan bit for bit; docs/performance.md).")
+                   "second core; auto: 2 where the machine has 2 cores or more; the same plan bit for bit; "
+                   "docs/performance.md).")
 @input_errors(starts="--start", out="--out", window="--window", replan_every="--replan-every", predictor="--predictor",
               noise="--noise")
 def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
              window: int, replan_every: int, predictor: str, noise: float, seed: int, animate: bool,
-             render_processes: int) -> None:
+             render_processes: str) -> None:
     """Plan camera views for SCENARIO and print per-robot view reward, collisions and times."""
 
     def header(sc: Scenario) -> None:
@@ -103,7 +104,7 @@ def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: st
                         on_start=header, on_record=row, planner_options=(
                             {"window": window, "replan_every": replan_every, "predictor": predictor, "noise": noise,
                              "seed": seed} if planner == "receding" else None), animate=animate,
-                        render_processes=render_processes)
+                        render_processes=render_processes if render_processes == "auto" else int(render_processes))
     if not as_json and len(records) > 1:
         click.echo(_mean_row(records))
     if out and not as_json:

@@ -46,7 +46,7 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
               backend: str | None = None, on_start: Callable[[Scenario], None] | None = None,
               on_record: Callable[[dict], None] | None = None,
               planner_options: dict[str, Any] | None = None, animate: bool = False,
-              render_processes: int = 1) -> list[dict]:
+              render_processes: int | str = 1) -> list[dict]:
     """Plan ``scenario`` (a :class:`Scenario`, a shipped name or a path) with ``planner`` on each
     of ``starts`` (``all``, ``K``, ``K-L``, ``K,L,...`` or a sequence; the formation ignores them)
     and return the run records (``docs/cli.md``), in the order of the starts.
@@ -58,7 +58,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     ``on_record(record)`` after each run, as soon as it is written. ``planner_options``: keyword
     arguments of the planner (``receding``: ``window``, ``replan_every``, ``predictor``, ``noise``,
     ``seed``), checked before anything runs (an :class:`InputError` naming the option).
-    ``render_processes``: 1, or 2 for a second render process (the same records).
+    ``render_processes``: 1, 2 for a second render process (the same records), or ``"auto"`` (2
+    where ``os.cpu_count()`` is at least 2).
     """
     if planner not in PLANNERS:
         raise InputError(f"unknown planner {planner!r}; expected one of {', '.join(PLANNERS)}", "planner")
@@ -84,7 +85,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     from ..oracle import RewardOracle
 
     records = []
-    with RewardOracle(sc, cache_dir=cache_dir, backend=backend, render_processes=render_processes) as oracle:
+    procs = (2 if (os.cpu_count() or 1) >= 2 else 1) if render_processes == "auto" else render_processes
+    with RewardOracle(sc, cache_dir=cache_dir, backend=backend, render_processes=int(procs)) as oracle:
         log.debug("plan %s: oracle cache %s", sc.name, oracle.cache_dir or "in memory only")
         for k in ks:
             result, metrics = run_plan(sc, oracle, planner, k, compat=compat, **opts)
