@@ -47,26 +47,30 @@ def wait_ready(client: OracleClient, timeout: float = 60.0) -> None:
 
 
 @contextmanager
-def thread_server(names: list[str], cache_dir: Path) -> Iterator[SimpleNamespace]:
-    """``names`` served from a thread on a free port with cache ``cache_dir``; yields
-    ``(url, port, worker, scenarios, client)``. On exit the server stops and the worker must be
-    down (its lifespan stopped it after the in-flight requests)."""
+def thread_server(names: list[str], cache_dir: Path, runs: tuple[str, ...] = ()) -> Iterator[SimpleNamespace]:
+    """``names`` served from a thread on a free port with cache ``cache_dir`` (and the viewer's
+    named ``runs``, as ``serve --runs``); yields ``(url, port, worker, scenarios, client, app)``. On
+    exit the server stops and the worker must be down (its lifespan stopped it after the in-flight
+    requests)."""
     import uvicorn
 
     from greedy_perspectives import service
+    from greedy_perspectives.viewer.runfile import load_served_runs
 
     scenarios = service.load_scenarios(names)
+    named = load_served_runs(list(runs), scenarios)
     worker = service.OracleWorker(scenarios, cache_dir=cache_dir)
     sock = service.bind("127.0.0.1", 0)
     port = sock.getsockname()[1]
-    srv = uvicorn.Server(uvicorn.Config(service.create_app(worker), log_level="warning"))
+    app = service.create_app(worker, named)
+    srv = uvicorn.Server(uvicorn.Config(app, log_level="warning"))
     thread = threading.Thread(target=srv.run, kwargs={"sockets": [sock]}, daemon=True)
     thread.start()
     url = f"http://127.0.0.1:{port}"
     client = OracleClient(url, names[0])
     wait_ready(client)
     try:
-        yield SimpleNamespace(url=url, port=port, worker=worker, scenarios=scenarios, client=client)
+        yield SimpleNamespace(url=url, port=port, worker=worker, scenarios=scenarios, client=client, app=app)
     finally:
         srv.should_exit = True
         thread.join(30)

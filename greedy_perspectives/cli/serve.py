@@ -34,13 +34,16 @@ def _service_module() -> ModuleType:
               help="Address to bind (0.0.0.0 exposes the service to the network).")
 @click.option("--port", default=DEFAULT_PORT, show_default=True, type=click.IntRange(0, 65535),
               help="TCP port (0: any free port, printed on start).")
+@click.option("--runs", "runs", multiple=True, metavar="PATH",
+              help="A run file, run folder or results folder to show at /viewer (repeat for more); "
+                   "runs can also be uploaded: POST a 'plan --json' document to /viewer/runs.")
 @click.option("--log-level", default="warning", show_default=True,
               type=click.Choice(["critical", "error", "warning", "info", "debug"]), help="uvicorn's log level.")
-def serve_cmd(scenarios: tuple[str, ...], host: str, port: int, log_level: str) -> None:
+def serve_cmd(scenarios: tuple[str, ...], host: str, port: int, runs: tuple[str, ...], log_level: str) -> None:
     """Serve the reward oracle of SCENARIOS (names or paths) over HTTP/JSON (docs/service.md).
 
     Stops gracefully on SIGTERM or Ctrl-C: in-flight requests finish, then it exits 0.
     """
     o = options()
     _service_module().serve(list(scenarios), host=host, port=port, log_level=log_level, announce=click.echo,
-                            cache_dir=o.cache_dir, backend=o.gl)
+                            cache_dir=o.cache_dir, backend=o.gl, runs=list(runs))

@@ -6,8 +6,8 @@ is a module-level function that parses (:func:`parse_body`), turns the request i
 (:mod:`.parts`), awaits the worker and formats (:mod:`.answers`, :mod:`greedy_perspectives.wire`);
 it finds the worker and the precomputed descriptions on ``request.app.state``.
 
-Beside the API, ``/viewer`` (the 3D viewer of the served scenarios) and ``/docs`` (Swagger UI),
-both from local files (:mod:`.viewer`).
+Beside the API, ``/viewer`` (the 3D viewer of the served scenarios and their runs, named at start
+or uploaded) and ``/docs`` (Swagger UI), both from local files (:mod:`.viewer`).
 
 Errors are mapped to ``ErrorBody`` answers by :mod:`.errors` (400, 404, 413, 422, 503, and a
 logged 500 for a bug, never a crash); bodies are bounded and parsed by :mod:`.body`.
@@ -20,7 +20,7 @@ import enum
 import functools
 import inspect
 import typing
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable, Sequence
 from contextlib import asynccontextmanager
 from typing import Any
 
@@ -33,6 +33,8 @@ from .. import __version__
 from ..camera import state_poses
 from ..render.png import encode_png
 from ..scenario import Scenario
+from ..viewer.runfile import Run
+from ..viewer.shelf import RunShelf
 from ..wire import H_N_FACES, H_QUERIES_ROWS, H_VIEWS_ROWS, binary_answer, encode_answer, split_rows
 from .answers import describe_scenario, reward_answer, view_steps
 from .body import BodyLimit, body_doc, parse_body
@@ -40,7 +42,7 @@ from .errors import HANDLERS
 from .limits import MAX_BODY_BYTES, MAX_RENDER_SIDE
 from .parts import Part, check_counts, check_poses, check_states, group_parts, query_parts, resolve_camera
 from .schema import DensitiesRequest, ErrorBody, ImageRequest, RequestError, ViewRewardRequest
-from .viewer import mount_docs, mount_viewer
+from .viewer import WorkerOracle, mount_docs, mount_viewer
 from .worker import OracleWorker
 
 __all__ = ["create_app"]
@@ -237,33 +239,39 @@ def _openapi(app: FastAPI) -> dict[str, Any]:
 
 @asynccontextmanager
 async def _lifespan(app: FastAPI) -> AsyncIterator[None]:
-    """Start the worker (if needed) and describe its scenarios; stop it after uvicorn has
-    finished the in-flight requests."""
+    """Start the worker (if needed), describe its scenarios and render the viewer's named runs;
+    stop it after uvicorn has finished the in-flight requests."""
     worker: OracleWorker = app.state.worker
     await asyncio.to_thread(worker.start)
     app.state.describe = {name: orjson.dumps(describe_scenario(sc, worker.faces(name)))
                           for name, sc in worker.scenarios.items()}
+    named, app.state.named_runs = app.state.named_runs, []
+    if named:
+        await asyncio.to_thread(app.state.shelf.add, named)
     try:
         yield
     finally:
         await asyncio.to_thread(worker.stop)
 
 
-def create_app(worker: OracleWorker) -> FastAPI:
-    """The FastAPI app over ``worker``: its lifespan starts the worker (if needed) and stops it
-    (after uvicorn has finished the in-flight requests) on shutdown."""
+def create_app(worker: OracleWorker, runs: Sequence[Run] = ()) -> FastAPI:
+    """The FastAPI app over ``worker``: its lifespan starts the worker (if needed), renders the
+    viewer's ``runs`` (checked runs of the served scenarios: ``serve --runs``) and stops the
+    worker (after uvicorn has finished the in-flight requests) on shutdown."""
     names = enum.Enum("ScenarioName", {n: n for n in worker.scenarios}, type=str)  # type: ignore[misc]
     app = FastAPI(title="greedy-perspectives reward oracle", version=__version__, lifespan=_lifespan,
                   docs_url=None, redoc_url=None,  # /docs from local assets (mount_docs); no ReDoc (a CDN page)
                   description="Per-face pixel densities, view rewards and first-person images of the "
                               "Greedy Perspectives scenarios (docs/service.md).")
     app.state.worker = worker
+    app.state.shelf = RunShelf(dict(worker.scenarios), lambda name: WorkerOracle(worker, name))
+    app.state.named_runs = list(runs)
     for exc_type, handler in HANDLERS:
         app.add_exception_handler(exc_type, handler)
     for method, path, fn, kw in _ROUTES:
         app.add_api_route(path, _typed(fn, names), methods=[method], **kw)
     app.openapi = functools.partial(_openapi, app)  # type: ignore[method-assign]
     mount_docs(app)
-    mount_viewer(app, dict(worker.scenarios))
+    mount_viewer(app, app.state.shelf)
     app.add_middleware(BodyLimit, limit=MAX_BODY_BYTES)
     return app

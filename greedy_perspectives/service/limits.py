@@ -13,7 +13,7 @@ from __future__ import annotations
 from ..scenario.model import MAX_ABS_YAW, MAX_ALTITUDE, MAX_RENDER_SIDE
 from ..wire import DEFAULT_PORT
 
-__all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_PENDING_QUERIES", "COALESCE_QUERIES",
+__all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_RUN_BYTES", "MAX_PENDING_QUERIES", "COALESCE_QUERIES",
            "MAX_RENDER_SIDE", "MAX_ALTITUDE", "MAX_ABS_YAW", "MAX_INLINE_CAMERAS", "MAX_MEMO_POSES",
            "GRACEFUL_SECONDS", "MAX_CONNECTIONS", "KEEP_ALIVE_SECONDS", "LISTEN_BACKLOG", "START_SECONDS",
            "LIMITS"]
@@ -23,6 +23,10 @@ __all__ = ["DEFAULT_PORT", "MAX_QUERIES", "MAX_BODY_BYTES", "MAX_PENDING_QUERIES
 
 #: views (rows plus query objects) in one request; more: 413. Bounds one request's memory and latency.
 MAX_QUERIES = 4096
+#: bytes: a run document uploaded to the viewer (``POST /viewer/runs``); more: 413. A plan of 12
+#: drones over 100 steps is ~0.1 MB; the runs are kept in memory (at most viewer.MAX_RUNS a
+#: scenario). Not in LIMITS: a viewer page's bound, not the oracle API's.
+MAX_RUN_BYTES = 2 * 1024 * 1024
 #: rows (time steps) of a view-reward request's prior coverage; more: 413. Far above any horizon.
 MAX_PRIOR_ROWS = 100_000
 #: bytes: a request body; more: 413. The body is read completely before parsing.

@@ -47,12 +47,13 @@ class Part:
     rows: np.ndarray  # states (n, 4) int64 x, y, heading, t; poses (n, 4) float64 x, y, z, yaw
     index: np.ndarray  # (n,) int64
     actors: np.ndarray | None = None  # (n_actors, 3) float64 x, y, theta drawn instead of the step's
+    inside: str = "blind"  # what a camera inside an obstacle sees (the oracle's ``inside``; the viewer's runs)
 
     @property
-    def key(self) -> tuple[str, Camera, int, bytes | None]:
+    def key(self) -> tuple[str, Camera, int, bytes | None, str]:
         """What parts must share to be merged into one oracle call: ``(kind, camera, t, actor
-        pose bytes or None)``."""
-        return (self.kind, self.camera, self.t, None if self.actors is None else self.actors.tobytes())
+        pose bytes or None, inside)``."""
+        return (self.kind, self.camera, self.t, None if self.actors is None else self.actors.tobytes(), self.inside)
 
 
 def covers(part: Part, n: int) -> bool:

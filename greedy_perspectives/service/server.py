@@ -57,15 +57,20 @@ def bind(host: str, port: int) -> socket.socket:
 
 def serve(specs: Sequence[str], host: str = "127.0.0.1", port: int = DEFAULT_PORT, log_level: str = "warning",
           announce: Callable[[str], Any] | None = None, cache_dir: str | os.PathLike | None = None,
-          backend: str | None = None) -> None:
+          backend: str | None = None, runs: Sequence[str] = ()) -> None:
     """Load ``specs``, start the worker (GL errors surface here), listen, and serve until SIGTERM
     or Ctrl-C; in-flight requests finish (up to GRACEFUL_SECONDS) and the function returns.
     ``announce`` gets the one line ``serving NAMES on http://HOST:PORT (docs: .../docs)``
     (default: printed). ``cache_dir`` (default: the oracle's default cache folder) and ``backend``
-    (default: the first GL backend that works) go to every oracle."""
+    (default: the first GL backend that works) go to every oracle. ``runs`` (run files, run
+    folders, results folders) are loaded and checked against the served scenarios before anything
+    binds, and shown at ``/viewer`` (their views rendered before serving starts)."""
     import uvicorn
 
+    from ..viewer.runfile import load_served_runs
+
     scenarios = load_scenarios(specs)
+    named = load_served_runs(list(runs), scenarios)  # a bad RUN fails here, one line
     sock = bind(host, port)  # fail fast on a taken port, before making GL contexts
     try:
         worker = OracleWorker(scenarios, cache_dir=cache_dir, backend=backend).start()
@@ -74,8 +79,9 @@ def serve(specs: Sequence[str], host: str = "127.0.0.1", port: int = DEFAULT_POR
         raise
     try:
         actual = sock.getsockname()[1]
-        config = uvicorn.Config(create_app(worker), log_level=log_level, timeout_graceful_shutdown=GRACEFUL_SECONDS,
-                                limit_concurrency=MAX_CONNECTIONS, timeout_keep_alive=KEEP_ALIVE_SECONDS,
+        config = uvicorn.Config(create_app(worker, named), log_level=log_level,
+                                timeout_graceful_shutdown=GRACEFUL_SECONDS, limit_concurrency=MAX_CONNECTIONS,
+                                timeout_keep_alive=KEEP_ALIVE_SECONDS,
                                 access_log=False)
         server = uvicorn.Server(config)
         shown = f"[{host}]" if ":" in host else host

@@ -48,8 +48,8 @@ __all__ = ["OracleWorker", "WorkerStats", "Job"]
 
 log = logging.getLogger("greedy_perspectives.service")
 
-#: ``(camera, pose (4,) float64 x, y, z, yaw, t, (width, height) px)`` of an image job.
-ImageArgs = tuple[Camera, np.ndarray, int, tuple[int, int]]
+#: ``(camera, pose (4,) float64 x, y, z, yaw, t, (width, height) px, inside)`` of an image job.
+ImageArgs = tuple[Camera, np.ndarray, int, tuple[int, int], str]
 
 
 @dataclass(eq=False)
@@ -186,7 +186,7 @@ class OracleWorker:
         lock keeps it from racing the worker's writes, evictions and stats. Same bits as
         ``RewardOracle.densities`` (which answers a fully known batch with this same gather)."""
         if (self._stopping or not self.alive or not parts
-                or any(p.kind != "states" or p.actors is not None for p in parts)):
+                or any(p.kind != "states" or p.actors is not None or p.inside != "blind" for p in parts)):
             return None
         if not self._oracle_lock.acquire(blocking=False):
             return None
@@ -215,9 +215,12 @@ class OracleWorker:
             self._oracle_lock.release()
 
     def image(self, scenario: str, camera: Camera, pose: np.ndarray, t: int,
-              size: tuple[int, int]) -> concurrent.futures.Future:
-        """Queue an image; the future gives ``(height, width, 3) uint8``."""
-        return self.submit(Job(scenario, "image", 1, concurrent.futures.Future(), image=(camera, pose, t, size)))
+              size: tuple[int, int], inside: str = "near-clip") -> concurrent.futures.Future:
+        """Queue an image; the future gives ``(height, width, 3) uint8``. ``inside``: near-clip (the
+        plain render, also from inside a box: what the image route always drew) or the viewer's
+        run's mode."""
+        return self.submit(Job(scenario, "image", 1, concurrent.futures.Future(),
+                               image=(camera, pose, t, size, inside)))
 
     # -- the thread -----------------------------------------------------------------------------
 
@@ -285,14 +288,14 @@ class OracleWorker:
             except Exception:  # pragma: no cover - closing must not raise past shutdown
                 log.exception("closing an oracle failed")
 
-    def _call(self, scenario: str, key: tuple[str, Camera, int, bytes | None], rows: np.ndarray) -> np.ndarray:
-        kind, camera, t, actor_bytes = key
+    def _call(self, scenario: str, key: tuple[str, Camera, int, bytes | None, str], rows: np.ndarray) -> np.ndarray:
+        kind, camera, t, actor_bytes, inside = key
         oracle = self._oracles[scenario]
         self.stats.oracle_calls += 1
         actors = None if actor_bytes is None else np.frombuffer(actor_bytes, dtype=np.float64).reshape(-1, 3)
         if kind == "states":
-            return oracle.densities(camera, rows, actors=actors)
-        return oracle.densities_at(camera, rows, t, actors=actors)
+            return oracle.densities(camera, rows, inside=inside, actors=actors)
+        return oracle.densities_at(camera, rows, t, inside=inside, actors=actors)
 
     def _execute(self, batch: list[Job]) -> None:
         """Answer a batch: images one by one, densities with one oracle call per (scenario, kind,
@@ -317,9 +320,8 @@ class OracleWorker:
     def _run_image(self, job: Job) -> None:
         assert job.image is not None
         try:
-            camera, pose, t, size = job.image
-            # near-clip: the plain render, also from inside a box (what the service always drew)
-            job.future.set_result(self._oracles[job.scenario].image(camera, pose, t, size=size, inside="near-clip"))
+            camera, pose, t, size, inside = job.image
+            job.future.set_result(self._oracles[job.scenario].image(camera, pose, t, size=size, inside=inside))
             self.stats.jobs += 1
         except Exception as exc:
             self.stats.failed_jobs += 1

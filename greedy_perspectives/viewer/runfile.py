@@ -13,6 +13,8 @@ Its scenario is found, in order, as the ``scenario`` argument (``view --scenario
 ``scenario_path`` the run recorded, or a shipped scenario of the recorded name. When the run
 carries a ``geometry`` hash (:meth:`SceneGeometry.digest`, written since this viewer) the
 scenario's must equal it: a changed scenario is an error, never a silently wrong picture.
+``serve`` (:func:`load_served_runs`, :func:`document_runs` for an uploaded document) finds a run's
+scenario only among the served ones, by its recorded name, with the same hash check.
 
 Robot cameras: robot ``i`` of a planned run has scenario robot ``i``'s camera (the scaling runs fly
 the first k robots); a formation run's robots have the formation camera; either way the tilt is
@@ -35,7 +37,8 @@ from ..geometry import SceneGeometry
 from ..planners import compat_flags
 from ..scenario import Camera, Scenario
 
-__all__ = ["Run", "RunFileError", "load_runs", "read_records", "run_from_record", "MAX_RUNS"]
+__all__ = ["Run", "RunFileError", "load_runs", "load_served_runs", "parse_records", "read_records", "run_from_record",
+           "document_runs", "unique_labels", "MAX_RUNS"]
 
 #: Most runs one page shows (each adds its drones, frustums, trails and coverage to the page).
 MAX_RUNS = 16
@@ -43,7 +46,13 @@ _REQUIRED = ("scenario", "planner", "view_reward", "trajectories")
 
 
 class RunFileError(GreedyPerspectivesError, ValueError):
-    """A RUN is not a run file, or its scenario is missing or changed."""
+    """A RUN is not a run file, or its scenario is missing or changed. ``reason`` says which, for
+    callers that map it to a status (``serve``'s upload): ``not_a_run``, ``unknown_scenario``,
+    ``scenario_changed``, ``too_many``, or ``invalid`` (any other problem)."""
+
+    def __init__(self, message: str, reason: str = "invalid"):
+        super().__init__(message)
+        self.reason = reason
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,22 +88,31 @@ def read_records(path: Path) -> list[tuple[str, dict]]:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
         raise RunFileError(f"{path}: cannot read it as a run file ({getattr(exc, 'strerror', None) or exc})") from None
+    return parse_records(text, str(path), path.stem)
+
+
+def parse_records(text: str, where: str, stem: str) -> list[tuple[str, dict]]:
+    """``(label, record)`` of every run in ``text`` (one JSON object, or JSON lines), labelled
+    ``stem`` (one run) or ``stem#line``; ``where`` names the text in errors."""
     try:
         objs = [json.loads(text)]
-        labels = [path.stem]
+        labels = [stem]
     except json.JSONDecodeError:
         lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines()) if ln.strip()]
         try:
             objs = [json.loads(ln) for _, ln in lines]
         except json.JSONDecodeError:
-            raise RunFileError(f"{path}: not a run file: expected the JSON that 'plan --out' writes or "
-                               f"'plan --json' lines") from None
-        labels = [path.stem if len(lines) == 1 else f"{path.stem}#{n}" for n, _ in lines]
+            raise RunFileError(f"{where}: not a run file: expected the JSON that 'plan --out' writes or "
+                               f"'plan --json' lines", "not_a_run") from None
+        labels = [stem if len(lines) == 1 else f"{stem}#{n}" for n, _ in lines]
+    if not objs:
+        raise RunFileError(f"{where}: not a run file: it is empty", "not_a_run")
     for obj in objs:
         if not _is_run(obj):
             have = ", ".join(sorted(obj)[:6]) if isinstance(obj, dict) else type(obj).__name__
-            raise RunFileError(f"{path}: not a run file: expected a JSON object with "
-                               f"{', '.join(_REQUIRED)} (docs/cli.md), got {have or 'an empty object'}")
+            raise RunFileError(f"{where}: not a run file: expected a JSON object with "
+                               f"{', '.join(_REQUIRED)} (docs/cli.md), got {have or 'an empty object'}",
+                               "not_a_run")
     return list(zip(labels, objs))
 
 
@@ -132,17 +150,30 @@ def _scenario_for(record: dict, where: str, override: str | None, cache: dict[st
     else:
         gone = f"its file {recorded} is gone and " if recorded else ""
         raise RunFileError(f"{where}: scenario {name!r} not found ({gone}no shipped scenario has that name); "
-                           f"give it with --scenario PATH")
+                           f"give it with --scenario PATH", "unknown_scenario")
     if spec not in cache:
         cache[spec] = scenario_mod.load(spec)
-    sc = cache[spec]
+    return _checked(record, cache[spec], where, "give the scenario it was planned on with --scenario PATH")
+
+
+def _served_scenario(record: dict, where: str, served: dict[str, Scenario]) -> Scenario:
+    """The served scenario of the run's recorded name, its geometry hash checked (``serve``)."""
+    name = str(record["scenario"])
+    if name not in served:
+        raise RunFileError(f"{where}: scenario {name!r} is not served (served: {', '.join(served)}); "
+                           f"serve it too: serve {' '.join([*served, name])}", "unknown_scenario")
+    return _checked(record, served[name], where, "serve the scenario it was planned on")
+
+
+def _checked(record: dict, sc: Scenario, where: str, fix: str) -> Scenario:
+    """``sc``, if the run's recorded geometry hash (if any) is its."""
     digest = record.get("geometry")
     if digest is not None:
         have = SceneGeometry.from_scenario(sc).digest()
         if have != digest:
-            raise RunFileError(f"{where}: scenario {name!r} ({sc.path}) changed since the run was planned "
-                               f"(geometry hash {have[:12]} != the run's {str(digest)[:12]}); plan it again, or "
-                               f"give the scenario it was planned on with --scenario PATH")
+            raise RunFileError(f"{where}: scenario {str(record['scenario'])!r} ({sc.path}) changed since the run "
+                               f"was planned (geometry hash {have[:12]} != the run's {str(digest)[:12]}); plan it "
+                               f"again, or {fix}", "scenario_changed")
     return sc
 
 
@@ -200,18 +231,63 @@ def load_runs(specs: list[str] | tuple[str, ...], scenario: str | os.PathLike | 
         for path in _run_files(str(spec)):
             for label, record in read_records(path):
                 runs.append(_make_run(label, str(path), record, None if scenario is None else str(scenario), cache))
-    if len(runs) > MAX_RUNS:
-        raise RunFileError(f"{len(runs)} runs given; the viewer shows at most {MAX_RUNS} at once: name the "
-                           f"run files you want to compare")
+    _check_count(len(runs), "runs given; the viewer shows at most {limit} at once: name the run files you want "
+                            "to compare")
     digests = {SceneGeometry.from_scenario(r.scenario).digest(): r for r in runs}
     if len(digests) > 1:
         a, b = list(digests.values())[:2]
         raise RunFileError(f"runs of different scenarios: {a.source} ({a.scenario.name}) and {b.source} "
                            f"({b.scenario.name}); one page shows one scenario: view them separately")
-    seen: dict[str, int] = {}
+    return unique_labels(runs)
+
+
+def load_served_runs(specs: list[str] | tuple[str, ...], served: dict[str, Scenario]) -> list[Run]:
+    """Every run of ``specs`` (files or folders, as :func:`load_runs`), each checked against the
+    served scenario of its recorded name (``serve --runs``); runs of several scenarios may mix."""
+    runs = []
+    for spec in specs:
+        for path in _run_files(str(spec)):
+            for label, record in read_records(path):
+                where = str(path) if label == path.stem else f"{path} ({label})"
+                runs.append(_build(label, str(path), record, _served_scenario(record, where, served), where))
+    return runs
+
+
+def document_runs(text: str, served: dict[str, Scenario], where: str = "the uploaded run") -> list[Run]:
+    """The runs of a run document ``text`` (what ``plan --json`` prints, or a ``plan --out`` file),
+    each checked against the served scenario of its recorded name and labelled with the stem
+    ``plan --out`` would give it (``split-sequential-0``); ``where`` names the document in errors."""
+    from ..runs.record import run_stem
+
     out = []
-    for r in runs:  # unique labels: a second split-sequential-0 becomes split-sequential-0 (2)
+    records = parse_records(text, where, "upload")
+    for n, (_, record) in enumerate(records):
+        at = where if len(records) == 1 else f"{where} (run {n + 1})"
+        sc = _served_scenario(record, at, served)
+        label = run_stem(str(record["scenario"]), str(record["planner"]), record.get("start"),
+                         str(record.get("compat", "paper")))
+        out.append(_build(label, where, record, sc, at))
+    return out
+
+
+def _check_count(n: int, message: str) -> None:
+    if n > MAX_RUNS:
+        raise RunFileError(f"{n} " + message.format(limit=MAX_RUNS), "too_many")
+
+
+def unique_labels(runs: list[Run], taken: tuple[str, ...] = ()) -> list[Run]:
+    """``runs`` with labels unique among themselves and ``taken``: a second split-sequential-0
+    becomes split-sequential-0 (2), in order."""
+    seen: dict[str, int] = {}
+    used = set(taken)
+    out = []
+    for r in runs:
         n = seen.get(r.label, 0) + 1
+        label = r.label if n == 1 else f"{r.label} ({n})"
+        while label in used:
+            n += 1
+            label = f"{r.label} ({n})"
         seen[r.label] = n
-        out.append(r if n == 1 else replace(r, label=f"{r.label} ({n})"))
+        used.add(label)
+        out.append(r if label == r.label else replace(r, label=label))
     return out

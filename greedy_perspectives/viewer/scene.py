@@ -25,7 +25,7 @@ camera. Values are rounded to 4 decimals (coverage, rewards) and 6 (poses) to ke
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -36,7 +36,8 @@ from ..render.palette import actor_hex
 from ..scenario import Camera, Scenario
 from .runfile import Run
 
-__all__ = ["build_scene", "run_densities", "frustum_corners", "FRUSTUM_LENGTH", "UNITS"]
+__all__ = ["build_scene", "run_scene", "run_densities", "frustum_corners", "frustum_length", "PoseOracle",
+           "FRUSTUM_LENGTH", "UNITS"]
 
 #: Frustum length drawn, as a fraction of the map's longer side (display only).
 FRUSTUM_LENGTH = 0.12
@@ -44,7 +45,15 @@ UNITS = {"density": "px/m\u00b2 (accumulated)", "sqrt_reward": "\u221a(px/m\u00b
          "reward": "\u03a3_f \u221a(px/m\u00b2)", "length": "m", "angle": "rad"}
 
 
-def run_densities(run: Run, oracle: DensityOracle) -> np.ndarray:
+class PoseOracle(Protocol):
+    """What the scene needs of an oracle: :meth:`DensityOracle.densities_at
+    <greedy_perspectives.oracle.protocol.DensityOracle.densities_at>`, ``(n, n_faces) float32`` px/m^2
+    of ``poses (n, 4)`` x, y, z, yaw (m, m, m, rad) at step ``t``."""
+
+    def densities_at(self, camera: Camera, poses: np.ndarray, t: int, inside: str = "blind") -> np.ndarray: ...
+
+
+def run_densities(run: Run, oracle: PoseOracle) -> np.ndarray:
     """``(n_robots, T, n_faces) float32`` px/m^2 seen by each robot of ``run`` at each step."""
     n, T, _ = run.poses.shape
     out = None
@@ -123,6 +132,17 @@ def _run(run: Run, dens: np.ndarray, length: float) -> dict[str, Any]:
             "density": _r(np.cumsum(team, axis=0), 4), "sqrt_reward": _r(np.cumsum(np.sqrt(team), axis=0), 4)}
 
 
+def frustum_length(sc: Scenario) -> float:
+    """m: the drawn frustum length of ``sc`` (``FRUSTUM_LENGTH`` of the map's longer side)."""
+    nx, ny = sc.world.shape
+    return FRUSTUM_LENGTH * max(nx, ny) * sc.world.grid_size
+
+
+def run_scene(run: Run, oracle: PoseOracle) -> dict[str, Any]:
+    """One entry of the scene's ``runs``: ``run`` with its densities rendered by ``oracle``."""
+    return _run(run, run_densities(run, oracle), frustum_length(run.scenario))
+
+
 def build_scene(runs: list[Run], oracle: DensityOracle | None,
                 progress: Callable[[str], None] | None = None, scenario: Scenario | None = None) -> dict[str, Any]:
     """The viewer's scene for ``runs`` (one scenario; :func:`runfile.load_runs` checks that), or
@@ -133,15 +153,13 @@ def build_scene(runs: list[Run], oracle: DensityOracle | None,
     assert sc is not None
     if runs and oracle is None:
         raise ValueError("runs need an oracle for their densities")
-    w = sc.world
-    nx, ny = w.shape
-    length = FRUSTUM_LENGTH * max(nx, ny) * w.grid_size
     out_runs = []
     for k, run in enumerate(runs):
         if progress:
             progress(f"rendering the views of {run.label} ({k + 1}/{len(runs)})")
         assert oracle is not None
-        out_runs.append(_run(run, run_densities(run, oracle), length))
+        out_runs.append(run_scene(run, oracle))
+    length = frustum_length(sc)
     return {"scenario": sc.name, "scenario_path": sc.path, "world": _world(sc),
             "actors": _actors(sc), "runs": out_runs, "units": UNITS,
             "frustum_length": length, "yaw_convention": "yaw 0 looks along +y; world-from-camera Rz(yaw) Rx(tilt)"}
