@@ -5,8 +5,10 @@ so far), the robots (2-D camera frusta, paths so far, labelled with their names)
 number, every robot's first-person view (rendered by the oracle, the ``render`` image) with its own
 view reward at t, and the team's view reward R_v up to t with its running mean.
 
-``.mp4`` is written with ffmpeg (an error naming the fix if it is missing); ``.gif`` with Pillow
-(matplotlib's dependency). :func:`default_suffix` picks ``.mp4`` where ffmpeg exists, else ``.gif``.
+``.mp4`` (H.264, yuv420p) is written with ffmpeg (an error naming the fix if it is missing); ``.gif``
+with Pillow (matplotlib's dependency). :func:`ffmpeg_exe` finds ffmpeg: the one on the PATH, else the
+static binary of the ``imageio-ffmpeg`` package (the ``mp4`` extra). :func:`default_suffix` picks
+``.mp4`` where ffmpeg exists, else ``.gif``.
 The file is written to a temporary name beside it and renamed (atomic).
 """
 
@@ -28,14 +30,30 @@ from ..runs.record import run_stem
 from ..scenario import Scenario
 from .runfile import Run, run_from_record
 
-__all__ = ["write_animation", "animate_record", "check_format", "default_suffix", "FORMATS"]
+__all__ = ["write_animation", "animate_record", "check_format", "default_suffix", "ffmpeg_exe", "FORMATS"]
 
 FORMATS = (".gif", ".mp4")
 
 
+def ffmpeg_exe() -> str | None:
+    """The ffmpeg executable: ``ffmpeg`` on the PATH, else ``imageio_ffmpeg``'s bundled binary
+    (``pip install 'greedy-perspectives[mp4]'``), else ``None``."""
+    found = shutil.which("ffmpeg")
+    if found:
+        return found
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return None
+    try:
+        return str(imageio_ffmpeg.get_ffmpeg_exe())
+    except RuntimeError:  # the package without a binary for this platform
+        return None
+
+
 def default_suffix() -> str:
-    """``.mp4`` where ``ffmpeg`` is on the PATH, else ``.gif``."""
-    return ".mp4" if shutil.which("ffmpeg") else ".gif"
+    """``.mp4`` where ffmpeg exists (:func:`ffmpeg_exe`), else ``.gif``."""
+    return ".mp4" if ffmpeg_exe() else ".gif"
 
 
 def check_format(path: str | os.PathLike) -> str:
@@ -43,8 +61,9 @@ def check_format(path: str | os.PathLike) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in FORMATS:
         raise GreedyPerspectivesError(f"{path}: expected a .gif or .mp4 file name for the animation")
-    if suffix == ".mp4" and not shutil.which("ffmpeg"):
-        raise GreedyPerspectivesError(f"{path}: writing MP4 needs ffmpeg (apt-get install ffmpeg), or write a .gif")
+    if suffix == ".mp4" and not ffmpeg_exe():
+        raise GreedyPerspectivesError(f"{path}: writing MP4 needs ffmpeg (pip install 'greedy-perspectives[mp4]', "
+                                      f"or apt-get install ffmpeg), or write a .gif")
     return suffix
 
 
@@ -143,6 +162,7 @@ def write_animation(run: Run, path: str | os.PathLike, fps: float = 4.0, view_si
 def _write(run: Run, out: Path, suffix: str, fps: float, view_size: tuple[int, int], dpi: int,
            oracle: RewardOracle, progress: Callable[[str], None] | None) -> Path:
     """:func:`write_animation` with its oracle."""
+    import matplotlib
     import matplotlib.pyplot as plt
     from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
 
@@ -175,9 +195,12 @@ def _write(run: Run, out: Path, suffix: str, fps: float, view_size: tuple[int, i
     os.close(fd)
     try:
         # matplotlib takes any positive frame rate (its stubs say int)
-        writer: Any = (FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])  # type: ignore[arg-type]
+        # H.264 in yuv420p needs even sides: one white column/row pads an odd figure size
+        writer: Any = (FFMpegWriter(fps=fps, codec="libx264", extra_args=[  # type: ignore[arg-type]
+                           "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-pix_fmt", "yuv420p"])
                        if suffix == ".mp4" else PillowWriter(fps=fps))  # type: ignore[arg-type]
-        anim.save(tmp, writer=writer, dpi=dpi)
+        with matplotlib.rc_context({"animation.ffmpeg_path": ffmpeg_exe() or "ffmpeg"}):
+            anim.save(tmp, writer=writer, dpi=dpi)
         write_bytes_atomic(out, Path(tmp).read_bytes())
     finally:
         plt.close(fig)
