@@ -20,6 +20,7 @@ from greedy_perspectives.geometry import SceneGeometry
 from greedy_perspectives.oracle import RewardOracle
 from greedy_perspectives.runs import run_plan, run_record, write_run
 from greedy_perspectives.viewer import load_runs
+from greedy_perspectives.viewer.animate import ffmpeg_exe
 from greedy_perspectives.viewer.scene import build_scene, frustum_corners, run_densities
 from greedy_perspectives.viewer.server import ViewerApp
 
@@ -205,18 +206,56 @@ def test_port_in_use(runs_dir):
 
 
 def test_export_needs_a_known_format(runs_dir, tmp_path):
-    one_error_line(view(str(runs_dir / "split-formation.json"), "--export", str(tmp_path / "a.avi")),
-                   "expected a .gif or .mp4 file name")
-    if shutil.which("ffmpeg") is None:
+    for name in ("a.avi", "a.webm", "a"):
+        one_error_line(view(str(runs_dir / "split-formation.json"), "--export", str(tmp_path / name)),
+                       "expected a .gif or .mp4 file name")
+    if ffmpeg_exe() is None:
         one_error_line(view(str(runs_dir / "split-formation.json"), "--export", str(tmp_path / "a.mp4")),
                        "writing MP4 needs ffmpeg")
+    assert list(tmp_path.iterdir()) == []  # nothing written
 
 
 # -- animation ----------------------------------------------------------------------------------
 
 
-def test_plan_out_animate_writes_one_frame_per_step(tmp_path):
+def check_gif(path: Path, frames: int) -> None:
+    """``path`` is a GIF of ``frames`` frames that move."""
     from PIL import Image
+
+    im = Image.open(path)
+    assert im.format == "GIF" and im.n_frames == frames
+    im.seek(0)
+    first = np.asarray(im.convert("RGB"))
+    im.seek(frames // 2)
+    assert not np.array_equal(first, np.asarray(im.convert("RGB")))  # the frames move
+
+
+def mp4_info(path: Path) -> tuple[int, float]:
+    """``(frames, seconds)`` of the first video stream of ``path``, decoded by ffmpeg (its progress
+    line ``frame= N ... time=HH:MM:SS.ss``; ffprobe is not in imageio-ffmpeg)."""
+    import re
+    import subprocess
+
+    exe = ffmpeg_exe()
+    assert exe is not None
+    out = subprocess.run([exe, "-hide_banner", "-i", str(path), "-map", "0:v:0", "-f", "null", "-"],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    frames = [int(m) for m in re.findall(r"frame=\s*(\d+)", out.stderr)]
+    h, m, sec = re.findall(r"time=(\d+):(\d+):([\d.]+)", out.stderr)[-1]
+    return frames[-1], 3600 * int(h) + 60 * int(m) + float(sec)
+
+
+def check_mp4(path: Path, frames: int, fps: float) -> None:
+    """``path`` is an MP4 (ISO base media: an ``ftyp`` box first, brand ``isom``/``mp4x``) holding
+    ``frames`` H.264 frames lasting ``frames / fps`` s."""
+    head = path.read_bytes()[:12]
+    assert head[4:8] == b"ftyp" and head[8:11] in (b"iso", b"mp4", b"avc"), head
+    n, seconds = mp4_info(path)
+    assert n == frames and seconds == pytest.approx(frames / fps, abs=0.5 / fps)
+
+
+def test_plan_out_animate_writes_one_frame_per_step(tmp_path):
 
     out = tmp_path / "out"
     r = CliRunner().invoke(cli, ["plan", "corridor", "--planner", "formation", "--out", str(out), "--animate"],
@@ -224,13 +263,52 @@ def test_plan_out_animate_writes_one_frame_per_step(tmp_path):
     assert r.exit_code == 0, r.output
     anim = sorted(out.glob("corridor-formation.*"))
     suffixes = {p.suffix for p in anim}
-    assert suffixes == {".json", ".csv", ".png", ".mp4" if shutil.which("ffmpeg") else ".gif"}
+    assert suffixes == {".json", ".csv", ".png", ".mp4" if ffmpeg_exe() else ".gif"}
+    horizon = scenario_mod.load("corridor").horizon
     if ".gif" in suffixes:
-        im = Image.open(out / "corridor-formation.gif")
-        assert im.n_frames == scenario_mod.load("corridor").horizon
-        im.seek(0)
-        first = np.asarray(im.convert("RGB"))
-        im.seek(9)
-        assert not np.array_equal(first, np.asarray(im.convert("RGB")))  # the frames move
+        check_gif(out / "corridor-formation.gif", horizon)
+    else:
+        check_mp4(out / "corridor-formation.mp4", horizon, fps=4.0)
     r = CliRunner().invoke(cli, ["plan", "corridor", "--animate"])
     assert r.exit_code == 2 and "--animate needs --out DIR" in r.output
+
+
+@pytest.mark.slow
+def test_view_export_writes_a_gif_of_every_step(runs_dir, tmp_path):
+    path = tmp_path / "split-formation.gif"
+    r = view(str(runs_dir / "split-formation.json"), "--export", str(path))
+    assert r.exit_code == 0, r.output
+    check_gif(path, scenario_mod.load("split").horizon)
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(ffmpeg_exe() is None, reason="no ffmpeg: neither on the PATH nor the imageio-ffmpeg package "
+                                                  "(pip install 'greedy-perspectives[mp4]')")
+def test_view_export_writes_a_valid_mp4_of_every_step(runs_dir, tmp_path):
+    path = tmp_path / "split-formation.mp4"
+    r = view(str(runs_dir / "split-formation.json"), "--export", str(path), "--fps", "5")
+    assert r.exit_code == 0, r.output
+    check_mp4(path, scenario_mod.load("split").horizon, fps=5.0)
+
+
+# -- the committed screenshots ------------------------------------------------------------------
+
+
+def test_committed_viewer_screenshots_show_the_current_actor_colours():
+    """docs/figures/viewer_*.png (written by tests/test_viewer_browser.py) hold every actor colour of
+    the palette (the page's actor legend and actor tops): a palette change without new screenshots
+    fails here, no browser needed."""
+    from PIL import Image
+
+    from greedy_perspectives.render.palette import actor_hex
+
+    shots = sorted((Path(__file__).resolve().parents[1] / "docs" / "figures").glob("viewer_*.png"))
+    assert len(shots) >= 4, shots
+    n_actors = scenario_mod.load("split").n_actors  # the screenshots show Split
+    for shot in shots:
+        px = np.asarray(Image.open(shot).convert("RGB")).astype(np.int32)
+        for a in range(n_actors):
+            rgb = np.array([int(actor_hex(a)[i:i + 2], 16) for i in (1, 3, 5)])
+            close = int((np.abs(px - rgb).max(axis=2) <= 2).sum())
+            assert close >= 60, f"{shot.name}: {close} pixels within 2 of actor {a}'s {actor_hex(a)}: regenerate it " \
+                                f"(pytest tests/test_viewer_browser.py)"
