@@ -21,6 +21,7 @@ import pytest
 from greedy_perspectives import scenario as scenario_mod
 from greedy_perspectives.geometry import SceneGeometry
 
+from .service_support import post, serve_process, stop
 from .test_viewer import plan_into
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -67,8 +68,8 @@ def viewer(runs_dir):
     assert proc.wait(30) == 0  # SIGTERM stops it cleanly
 
 
-@pytest.fixture(scope="module")
-def browser(viewer):
+def chromium():
+    """A headless Chromium driven by selenium (the caller quits it)."""
     from selenium import webdriver
     from selenium.webdriver.chrome.service import Service
 
@@ -81,6 +82,12 @@ def browser(viewer):
     opts.set_capability("goog:loggingPrefs", {"browser": "ALL", "performance": "ALL"})
     drv = webdriver.Chrome(options=opts, service=Service(DRIVER))
     drv.set_page_load_timeout(120)
+    return drv
+
+
+@pytest.fixture(scope="module")
+def browser(viewer):
+    drv = chromium()
     drv.get(viewer[0])
     wait_for(drv, "return window.viewerState && window.viewerState.ready", 120)
     yield drv
@@ -265,3 +272,57 @@ def test_runs_toggle_side_by_side_and_play(browser):
     browser.find_element(By.ID, "play").click()
     assert not state(browser)["playing"]
     assert [e for e in browser.get_log("browser") if e["level"] == "SEVERE"] == []
+
+
+def test_side_by_side_viewports_carry_their_run_label_planner_and_reward(browser, viewer):
+    from selenium.webdriver.common.by import By
+
+    assert state(browser)["labels"] == []  # one viewport: no labels
+    browser.find_element(By.ID, "side-by-side").click()
+    wait_for(browser, "return window.viewerState.sideBySide && window.viewerState.labels.length === 2")
+    go_to(browser, 7)
+    wait_for(browser, "return window.viewerState.labels.every((l) => l.text.includes('R_v(7)'))")
+    canvas = browser.execute_script("return document.getElementById('scene3d').getBoundingClientRect().toJSON()")
+    labels = state(browser)["labels"]
+    for i, (lab, run) in enumerate(zip(labels, scene(viewer)["runs"])):
+        v = run["view_reward"]
+        assert lab["run"] == i
+        assert lab["text"] == (f"{run['label']} · {run['planner']} · R_v(7) = {v[7]:.1f} · "
+                               f"Σ_t R_v = {sum(v):.1f}")
+        assert lab["left"] == pytest.approx(canvas["left"] + i * canvas["width"] / 2, abs=1.5)  # over its viewport
+        assert lab["width"] == pytest.approx(canvas["width"] / 2, abs=1.5)
+    browser.find_element(By.CSS_SELECTOR, "input.run-visible[data-run='1']").click()  # one run shown: one viewport
+    wait_for(browser, "return window.viewerState.labels.length === 0")
+    browser.find_element(By.CSS_SELECTOR, "input.run-visible[data-run='1']").click()
+    wait_for(browser, "return window.viewerState.labels.length === 2")
+    browser.find_element(By.ID, "side-by-side").click()
+    wait_for(browser, "return window.viewerState.labels.length === 0")
+
+
+def test_serve_viewer_shows_an_uploaded_run(runs_dir, tmp_path):
+    """``serve``'s /viewer: a run POSTed to /viewer/runs appears on its scenario's page, its drones
+    in the page's state at the run's poses."""
+    proc, url = serve_process(tmp_path / "cache", "split", "--port", "0")
+    drv = None
+    try:
+        doc = json.dumps(json.loads((runs_dir / "split-formation.json").read_text()), sort_keys=True)
+        status, body = post(int(url.rsplit(":", 1)[1]), "/viewer/runs", doc)
+        assert status == 201, body
+        assert body["runs"] == [{"scenario": "split", "label": "split-formation", "url": "/viewer/split/"}]
+        drv = chromium()
+        drv.get(url + "/viewer/split/")
+        wait_for(drv, "return window.viewerState && window.viewerState.ready", 120)
+        s = state(drv)
+        rec = json.loads(doc)
+        assert s["counts"]["runs"] == 1 and s["counts"]["drones"] == len(rec["trajectories"])
+        assert [r["label"] for r in s["runs"]] == ["split-formation"]
+        for d, traj in zip(s["runs"][0]["drones"], rec["trajectories"]):
+            assert d["name"] == traj["name"]
+            np.testing.assert_allclose(d["position"], traj["poses"][0][:3], atol=1e-5)
+        assert s["errors"] == [] and [e for e in drv.get_log("browser") if e["level"] == "SEVERE"] == []
+    finally:
+        if drv is not None:
+            drv.quit()
+        proc.terminate()
+        proc.wait(60)
+        stop(proc)

@@ -76,6 +76,10 @@ function buildActors() {
     group.name = 'actor:' + a.name;
     scene3.add(group);
     actors.push({ a, group, mesh, edges, shade, color: new THREE.Color(a.color) });
+    const item = document.createElement('span'), sw = document.createElement('span');
+    item.className = 'legend-item'; sw.className = 'swatch'; sw.style.background = a.color;
+    item.append(sw, a.name);
+    $('actor-legend').appendChild(item);
   });
 }
 
@@ -269,6 +273,7 @@ function render() {
   const cv = renderer.domElement, w = cv.clientWidth, h = cv.clientHeight;
   if (cv.width !== Math.floor(w * devicePixelRatio) || cv.height !== Math.floor(h * devicePixelRatio)) renderer.setSize(w, h, false);
   const shown = runs.filter((R) => R.visible);
+  placeLabels(S.sideBySide && shown.length >= 2 ? shown : [], w);
   if (!S.sideBySide || shown.length < 2) {
     renderer.setScissorTest(false); renderer.setViewport(0, 0, w, h);
     camera.aspect = w / h; camera.updateProjectionMatrix();
@@ -286,6 +291,28 @@ function render() {
   });
   runs.forEach((Q) => { Q.group.visible = Q.visible; });
   if (S.mode !== 'actor') paintActors(S.coverageRun);
+}
+
+// Side by side, each viewport's label: the run, its planner and its team reward (at t and summed).
+function labelText(R) {
+  const v = R.run.view_reward, total = v.reduce((a, b) => a + b, 0);
+  return `${R.run.label} · ${R.run.planner} · R_v(${S.t}) = ${v[S.t].toFixed(1)} · Σ_t R_v = ${total.toFixed(1)}`;
+}
+
+function placeLabels(shown, w) {
+  const box = $('vp-labels'), vw = shown.length ? w / shown.length : 0;
+  const want = shown.map((R, i) => `${runs.indexOf(R)}|${labelText(R)}|${i * vw}|${vw}`).join('\n');
+  if (box.dataset.key === want) return;  // render() runs every frame: touch the DOM only on a change
+  box.dataset.key = want;
+  box.replaceChildren(...shown.map((R, i) => {
+    const k = runs.indexOf(R), div = document.createElement('div'), span = document.createElement('span');
+    div.className = 'vp-label'; div.dataset.run = k;
+    div.style.left = `${i * vw}px`; div.style.width = `${vw}px`;
+    span.style.setProperty('--run-color', RUN_COLORS[k % RUN_COLORS.length]);
+    span.textContent = labelText(R);
+    div.appendChild(span);
+    return div;
+  }));
 }
 
 function pick(ev) {
@@ -314,6 +341,10 @@ function snapshot() {
     actors: actors.map((A) => ({ name: A.a.name, position: xyz(A.group), yaw: A.group.rotation.z, color: A.a.color })),
     runs: runs.map((R) => ({ label: R.run.label, visible: R.visible, drones: R.drones.map((D) => ({
       name: D.rb.name, position: xyz(D.drone), yaw: D.drone.rotation.z, screen: screenOf(D.drone) })) })),
+    labels: [...document.querySelectorAll('#vp-labels .vp-label')].map((el) => {
+      const r = el.getBoundingClientRect();
+      return { run: +el.dataset.run, text: el.textContent, left: r.left, width: r.width };
+    }),
     selected: S.selected ? { ...S.selected } : null, image: { ...S.image }, colorbar: S.colorbar ? { ...S.colorbar } : null,
   };
 }
