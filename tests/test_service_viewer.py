@@ -182,3 +182,22 @@ def test_serve_runs_that_are_not_run_files_fail_before_serving(tmp_path):
         r = CliRunner().invoke(cli, ["serve", "split", "--port", "0", "--runs", str(path)], catch_exceptions=False)
         lines = [ln for ln in r.output.splitlines() if ln.strip()]
         assert r.exit_code == 2 and len(lines) == 1 and needle in lines[0], r.output
+
+
+def test_first_person_views_follow_the_runs_inside_mode(served, runs_dir, in_process):
+    """A camera inside an obstacle sees nothing under the paper's rule (``blind``) and the plain
+    render under the authors' code (``near-clip``), in serve's viewer as in ``view``."""
+    oracle = in_process[1]
+    rec = json.loads((runs_dir / "split-sequential-0.json").read_text())
+    inside = [8.5, 10.5, 3.0, 0.0]  # inside the 7 m map box of cell (8, 10)
+    rec["trajectories"][0]["poses"] = [inside] * len(rec["view_reward"])
+    cam = served.scenarios["split"].robots[0].camera
+    for compat, mode in (("paper", "blind"), ("authors-code", "near-clip")):
+        status, body = post(served.port, "/viewer/runs", json.dumps(dict(rec, compat=compat)))
+        assert status == 201, body
+        k = [r["label"] for r in _scene(served)["runs"]].index(body["runs"][0]["label"])
+        status, _, png = _get(served.url + f"/viewer/split/api/image.png?run={k}&robot=0&t=3")
+        img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+        want = oracle.image(cam, np.array(inside), 3, inside=mode)
+        np.testing.assert_array_equal(img, want)
+        assert img.any() == (mode == "near-clip"), mode
