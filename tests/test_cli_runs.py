@@ -113,7 +113,8 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     assert not {"scaling", "large_gif", "forest_gif"} & {name for name, _ in figures}
     text = (out / "REPORT.md").read_text()
     assert "Table II" in text and "Split" in text
-    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s in all \(([\d.]+) s for the sweep;", text, re.M)
+    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s (?:\([\d.]+ min\) )?in all \(([\d.]+) s for the sweep;",
+                     text, re.M)
     assert wall and float(wall[1]) > float(wall[2]), text[:1500]
     assert "🔸 not enough runs to judge" in text and "(from 1 start(s); at least 3 needed)" in text
     assert not re.search(r"^\| ❌ does not hold \|[^\n]*\| r_c: Split", text, re.M)  # r_c 0.0 from one start
@@ -128,7 +129,7 @@ def test_reproduce_rejects_an_unknown_scenario_with_exit_code_2(tmp_path):
     assert "Invalid value for --only" in r.stderr and not (tmp_path / "x").exists()
 
 
-    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s (?:\([\d.]+ min\) )?in all \(([\d.]+) s for the sweep;", text, re.M)
+def test_reproduce_only_takes_repeated_and_comma_separated_names_alike(tmp_path):
     for only in (["--only", "split,Spilt"], ["--only", "split", "--only", "Spilt"]):
         r = CliRunner().invoke(cli, ["reproduce", *only, "--out", str(tmp_path / "x")])
         assert r.exit_code == 2 and "unknown scenario(s) spilt" in r.stderr, r.output

@@ -18,6 +18,7 @@ with one and with two render processes).
 from __future__ import annotations
 
 import statistics
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -162,7 +163,9 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
         for procs in (1, 2):
             with RewardOracle(sc, cache_dir=False, backend=backend, quiet=True, render_processes=procs) as o:
                 o.densities(1, g[::97])  # warm up: context, shaders, the helper
-                seconds = timed(lambda o=o, p=procs: answers.__setitem__(p, o.densities(1, g)))
+                t0 = time.perf_counter()
+                answers[procs] = o.densities(1, g)
+                seconds = time.perf_counter() - t0
             rate[procs].append(len(g) / seconds)
     one, two = statistics.median(rate[1]), statistics.median(rate[2])
     return {"scenario": name, "states": len(g), "one_process": round(one, 1), "two_processes": round(two, 1),

@@ -91,17 +91,22 @@ def server_config(app: Any, log_level: str = "warning", read_timeout: int | None
 
 def serve(specs: Sequence[str], host: str = "127.0.0.1", port: int = DEFAULT_PORT, log_level: str = "warning",
           announce: Callable[[str], Any] | None = None, cache_dir: str | os.PathLike | None = None,
-          backend: str | None = None, read_timeout: int | None = None) -> None:
+          backend: str | None = None, runs: Sequence[str] = (), read_timeout: int | None = None) -> None:
     """Load ``specs``, start the worker (GL errors surface here), listen, and serve until SIGTERM
     or Ctrl-C; in-flight requests finish (up to GRACEFUL_SECONDS) and the function returns.
     ``announce`` gets the one line ``serving NAMES on http://HOST:PORT (docs: .../docs)``
     (default: printed). ``cache_dir`` (default: the oracle's default cache folder) and ``backend``
-    (default: the first GL backend that works) go to every oracle. ``read_timeout`` (s) replaces
-    the read deadlines of :func:`server_config` (head, body, idle keep-alive)."""
+    (default: the first GL backend that works) go to every oracle. ``runs`` (run files, run
+    folders, results folders) are loaded and checked against the served scenarios before anything
+    binds, and shown at ``/viewer`` (their views rendered before serving starts). ``read_timeout``
+    (s) replaces the read deadlines of :func:`server_config` (head, body, idle keep-alive)."""
     import uvicorn
+
+    from ..viewer.runfile import load_served_runs
 
     scenarios = load_scenarios(specs)
     _read_deadlines(read_timeout)  # a bad read_timeout fails before anything starts
+    named = load_served_runs(list(runs), scenarios)  # a bad RUN fails here, one line
     sock = bind(host, port)  # fail fast on a taken port, before making GL contexts
     try:
         worker = OracleWorker(scenarios, cache_dir=cache_dir, backend=backend).start()
@@ -110,7 +115,7 @@ def serve(specs: Sequence[str], host: str = "127.0.0.1", port: int = DEFAULT_POR
         raise
     try:
         actual = sock.getsockname()[1]
-        config = server_config(create_app(worker), log_level, read_timeout)
+        config = server_config(create_app(worker, named), log_level, read_timeout)
         server = uvicorn.Server(config)
         shown = f"[{host}]" if ":" in host else host
         (announce or (lambda m: print(m, flush=True)))(
