@@ -64,6 +64,9 @@ def collisions(result: PlanResult, scenario: Scenario) -> tuple[int, int, int]:
 
     A robot-step collides with the environment when its cell is on the map and blocked; two robots
     collide when they occupy the same cell at the same step (paper "Non-Collision Constraints").
+    With altitude levels (``motion.altitudes``) a cell blocks a planner's robot when its height is
+    ``>=`` the robot's z, and under ``planner.inter_robot: cell-and-level`` two robots collide only
+    at the same z too.
     """
     cells = cells_of(result, scenario)
     T, N, _ = cells.shape
@@ -71,9 +74,17 @@ def collisions(result: PlanResult, scenario: Scenario) -> tuple[int, int, int]:
     x, y = cells[..., 0], cells[..., 1]
     on_map = (x >= 0) & (x < nx) & (y >= 0) & (y < ny)
     blocked = np.zeros_like(on_map)
-    blocked[on_map] = scenario.world.blocked[x[on_map], y[on_map]]
+    if scenario.motion.altitudes:
+        z = np.stack([r.poses[:, 2] if r.states is not None else np.full(T, scenario.world.flight_altitude)
+                      for r in result.robots], axis=1)  # (T, N) m
+        blocked[on_map] = scenario.world.height_map[x[on_map], y[on_map]] >= z[on_map]
+    else:
+        blocked[on_map] = scenario.world.blocked[x[on_map], y[on_map]]
     env = int(blocked.sum())
     same = (x[:, :, None] == x[:, None, :]) & (y[:, :, None] == y[:, None, :])  # (T, N, N)
+    if scenario.motion.altitudes and scenario.planner.inter_robot == "cell-and-level":
+        zs = np.stack([r.poses[:, 2] for r in result.robots], axis=1)  # (T, N) m
+        same &= zs[:, :, None] == zs[:, None, :]
     same &= ~np.eye(N, dtype=bool)[None]
     pairs = int(np.triu(same, k=1).sum())
     rate = int(same.any(axis=(0, 2)).sum())

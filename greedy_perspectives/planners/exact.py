@@ -21,6 +21,10 @@ where ``R[t]`` is the joint view reward (``-inf`` on colliding joint states) and
 stationary bonus. The maxima are taken one robot's axis at a time (last robot first), so a step
 costs ``n_actions`` gathers per robot, with no per-state Python loop.
 
+Altitude levels (``motion.altitudes``): each robot's states are ``(x, y, level, heading)``
+(:mod:`greedy_perspectives.mdp_levels`); two robots collide in the same cell at any level, or
+under ``planner.inter_robot: cell-and-level`` in the same cell at the same level.
+
 Tie-break rule (deterministic): among joint actions of equal value the first wins in lexicographic
 order of ``(a_0, a_1, ...)``, each robot's actions in the single-robot order of
 :attr:`greedy_perspectives.mdp.StateSpace.actions` (stay first; ``np.argmax``, no tolerance).
@@ -37,14 +41,12 @@ import time
 
 import numpy as np
 
-from .. import mdp
-from ..camera import state_poses
 from ..oracle.protocol import DensityOracle
 from ..rewards import view_reward
 from ..scenario import Scenario
+from . import levels
 from .compat import compat_flags
 from .result import PlanResult, RobotPlan
-from .sequential import stationary_flags
 
 __all__ = ["plan_exact", "JOINT_STATE_LIMIT"]
 
@@ -54,28 +56,32 @@ JOINT_STATE_LIMIT = 20_000_000
 _CHUNK = 1 << 16  # joint states whose view reward is computed per numpy batch
 
 
-def _successors(space: mdp.StateSpace, actions: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Per step ``t``: the states ``(n_t, 3)`` x, y, h, and for ``t < T-1`` the successor table
-    ``(n_t, n_actions) int64`` (index into step ``t + 1``'s states, -1 where invalid)."""
-    T, nx, ny, K = space.reachable.shape
+def _successors(space: levels.Space, actions: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Per step ``t``: the states ``(n_t, 3)`` x, y, h (``(n_t, 4)`` x, y, level, h with levels),
+    and for ``t < T-1`` the successor table ``(n_t, n_actions) int64`` (index into step ``t + 1``'s
+    states, -1 where invalid). Actions are ``(dx, dy, [dl,] dh)``: every column but the heading
+    shifts (padded by the longest shift, so a move off the map or the levels reads -1), the
+    heading wraps mod ``K``."""
+    T, *dims, K = space.reachable.shape
     layers = [space.states(t) for t in range(T)]
-    m = int(np.abs(actions[:, :2]).max(initial=0))  # padding around the map: the longest move
+    m = int(np.abs(actions[:, :-1]).max(initial=0))  # padding around the map: the longest move
     succ = []
     for t in range(T - 1):
-        index = np.full((nx + 2 * m, ny + 2 * m, K), -1, dtype=np.int64)
+        index = np.full(tuple(n + 2 * m for n in dims) + (K,), -1, dtype=np.int64)
         nxt = layers[t + 1]
-        index[nxt[:, 0] + m, nxt[:, 1] + m, nxt[:, 2]] = np.arange(len(nxt))
+        index[tuple(nxt[:, :-1].T + m) + (nxt[:, -1],)] = np.arange(len(nxt))
         s = layers[t]
         table = np.empty((len(s), len(actions)), dtype=np.int64)
-        for a, (dx, dy, dh) in enumerate(actions):
-            table[:, a] = index[s[:, 0] + dx + m, s[:, 1] + dy + m, (s[:, 2] + dh) % K]
+        for a, act in enumerate(actions):
+            table[:, a] = index[tuple((s[:, :-1] + act[:-1]).T + m) + ((s[:, -1] + act[-1]) % K,)]
         succ.append(table)
     return layers, succ
 
 
 def _joint_reward(dens: list[np.ndarray], cells: list[np.ndarray], constraints: bool) -> np.ndarray:
     """``(n_0, ..., n_{N-1}) float64``: ``sum_f sqrt(sum_i dens[i][s_i, f])``; ``-inf`` where two
-    robots share a cell (``cells[i] (n_i, 2)``) when ``constraints``."""
+    robots share a place (``cells[i] (n_i, 2)`` cells, or ``(n_i, 3)`` cells and levels under
+    ``cell-and-level``) when ``constraints``."""
     shape = tuple(len(d) for d in dens)
     total = int(np.prod(shape))
     flat = np.empty(total, dtype=np.float64)
@@ -153,18 +159,16 @@ def plan_exact(scenario: Scenario, oracle: DensityOracle, start: int = 0, constr
         constraints = scenario.planner.inter_robot_constraints
     constraints = bool(constraints)
     eps = float(scenario.planner.stationary_reward)
-    starts = scenario.start_states(start)  # (N, 3)
-    N, T, K = len(starts), scenario.horizon, scenario.motion.headings
-    nx, ny = scenario.world.shape
+    starts = levels.start_rows(scenario, start)  # (N, 3) x, y, h or (N, 4) x, y, level, h
+    N, T = len(starts), scenario.horizon
     spaces, layers, succ = [], [], []
     for i in range(N):
         reserved = None
         if constraints and flags.start_cells:
-            reserved = np.zeros((T, nx, ny), dtype=bool)
-            others = np.delete(starts, i, axis=0)
-            reserved[:, others[:, 0], others[:, 1]] = True
-        x0, y0, h0 = (int(v) for v in starts[i])
-        space = mdp.build(scenario.world, scenario.motion, (x0, y0, h0), reserved=reserved)
+            reserved = levels.empty_reserved(scenario)
+            for row in np.delete(starts, i, axis=0):
+                levels.reserve_cell(reserved, row)
+        space = levels.build_space(scenario, starts[i], reserved=reserved)
         lay, suc = _successors(space, space.actions)
         spaces.append(space)
         layers.append(lay)
@@ -172,14 +176,15 @@ def plan_exact(scenario: Scenario, oracle: DensityOracle, start: int = 0, constr
     build_s = time.perf_counter() - t_start
     joint = _guard(layers, limit)
     actions = spaces[0].actions  # the same motion model for every robot
-    b = np.where(stationary_flags(actions, flags.stationary), eps, 0.0)  # (n_actions,) float64
+    b = np.where(levels.stationary(actions, flags.stationary), eps, 0.0)  # (n_actions,) float64
     bonus = [b] * N
-    dens = [[oracle.densities(i, np.column_stack([lay[t], np.full(len(lay[t]), t)])) for t in range(T)]
-            for i, lay in enumerate(layers)]  # per robot, per step: (n_i(t), F) float32
+    dens = [[levels.densities(oracle, scenario, i, np.column_stack([lay[t], np.full(len(lay[t]), t)]))
+             for t in range(T)] for i, lay in enumerate(layers)]  # per robot, per step: (n_i(t), F) float32
+    place = 3 if levels.per_level(scenario) else 2  # columns two robots may not share
     t0 = time.perf_counter()
     V: list[np.ndarray] = [np.empty(0)] * T
     for t in range(T - 1, -1, -1):
-        R = _joint_reward([d[t].astype(np.float64) for d in dens], [lay[t][:, :2] for lay in layers], constraints)
+        R = _joint_reward([d[t].astype(np.float64) for d in dens], [lay[t][:, :place] for lay in layers], constraints)
         if t == T - 1:
             V[t] = R
             continue
@@ -194,12 +199,12 @@ def plan_exact(scenario: Scenario, oracle: DensityOracle, start: int = 0, constr
     solve_s = time.perf_counter() - t0
     robots = []
     for i in range(N):
-        traj = np.array([layers[i][t][path[t][i]] for t in range(T)], dtype=np.int64)  # (T, 3)
+        traj = np.array([layers[i][t][path[t][i]] for t in range(T)], dtype=np.int64)  # (T, 3 | 4)
         d = np.stack([dens[i][t][path[t][i]] for t in range(T)])  # (T, F) float32
         r = scenario.robots[i]
-        robots.append(RobotPlan(name=r.name, camera=r.camera, poses=state_poses(scenario.world, K, traj),
+        robots.append(RobotPlan(name=r.name, camera=r.camera, poses=levels.poses(scenario, traj),
                                 densities=d, states=traj,
-                                stationary=stationary_flags(np.diff(traj, axis=0), flags.stationary),
+                                stationary=levels.stationary(np.diff(traj, axis=0), flags.stationary),
                                 states_explored=spaces[i].n_states))
     stationary = eps * float(sum(int(r.stationary.sum()) for r in robots if r.stationary is not None))
     st = oracle.stats

@@ -43,6 +43,7 @@ from ..oracle.protocol import DensityOracle
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Scenario
 from .compat import compat_flags
+from .levels import check_supported
 from .predictors import PREDICTORS, Predictor, make_predictor
 from .result import PlanResult, RobotPlan
 from .sequential import stationary_flags
@@ -146,6 +147,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
     ``compat``: only the stationary rule applies (``authors-camera``'s shared cache is refused).
     """
     check_receding_options(window, replan_every, predictor, noise)
+    check_supported(scenario, "receding")
     flags = compat_flags(compat)
     if flags.shared_camera_cache:
         raise ValueError(f"compat {compat!r}: the receding planner does not emulate the authors' shared camera cache")

@@ -27,7 +27,7 @@ class RobotPlan:
     camera: Camera
     poses: np.ndarray  # (T, 4) float64: x, y, z, yaw
     densities: np.ndarray  # (T, n_faces) float32 px/m^2 seen at each step
-    states: np.ndarray | None = None  # (T, 3) int64 x, y, heading (None: continuous formation poses)
+    states: np.ndarray | None = None  # (T, 3) int64 x, y, heading [(T, 4) x, y, level, heading] or None
     stationary: np.ndarray | None = None  # (T-1,) bool: the action at t earned the stationary reward
     states_explored: int = 0  # reachable states of its MDP (the last solve, for round robin)
 

@@ -23,6 +23,10 @@ at worst every start is protected, where staying put is always feasible. ``info[
 lists the protected robots (all of them with ``start_cells``). Round robin keeps the same rule
 when re-planning (a robot's current trajectory stays feasible, so re-planning never gets stuck).
 
+Altitude levels (``motion.altitudes``, :mod:`.levels`): the robots' states gain a level and the
+MDP is :mod:`greedy_perspectives.mdp_levels`; a planned robot reserves its cell at every level
+(``planner.inter_robot: cell``, the default) or at its level only (``cell-and-level``).
+
 Without constraints this is greedy submodular maximisation over a partition matroid: within 1/2
 of the optimum (Fisher et al. 1978). With them there is no such guarantee.
 """
@@ -35,11 +39,10 @@ from typing import Any
 
 import numpy as np
 
-from .. import mdp
-from ..camera import state_poses
 from ..oracle.protocol import DensityOracle
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Scenario
+from . import levels
 from .compat import compat_flags
 from .result import PlanResult, RobotPlan
 
@@ -67,23 +70,25 @@ class _DensitySource:
     """
 
     def __init__(self, scenario: Scenario, oracle: DensityOracle, shared: bool):
+        self.sc = scenario
         self.oracle = oracle
         self.shared = shared
         nx, ny = scenario.world.shape
-        self.owner = np.full((scenario.horizon, nx, ny, scenario.motion.headings), -1, dtype=np.int16)
+        lv = (scenario.n_levels,) if levels.has_levels(scenario) else ()
+        self.owner = np.full((scenario.horizon, nx, ny) + lv + (scenario.motion.headings,), -1, dtype=np.int16)
 
-    def __call__(self, robot: int, states: np.ndarray) -> np.ndarray:  # states (n, 4) x, y, h, t
+    def __call__(self, robot: int, states: np.ndarray) -> np.ndarray:  # (n, 4) x, y, h, t or (n, 5) x, y, l, h, t
         if not self.shared:
-            return self.oracle.densities(robot, states)
-        x, y, h, t = states.T
-        owner = self.owner[t, x, y, h]
+            return levels.densities(self.oracle, self.sc, robot, states)
+        idx = levels.index_of(states)
+        owner = self.owner[idx]
         new = owner < 0
         owner = np.where(new, robot, owner)
-        self.owner[t[new], x[new], y[new], h[new]] = robot
+        self.owner[tuple(c[new] for c in idx)] = robot
         out = np.empty((len(states), self.oracle.n_faces), dtype=np.float32)
         for r in np.unique(owner):
             sel = owner == r
-            out[sel] = self.oracle.densities(int(r), states[sel])
+            out[sel] = levels.densities(self.oracle, self.sc, int(r), states[sel])
         return out
 
 
@@ -99,7 +104,7 @@ class _Planner:
         self.authors_stationary = flags.stationary
         self.rule = "authors" if flags.stationary else "paper"
         self.eps = float(scenario.planner.stationary_reward)
-        self.starts = scenario.start_states(start)  # (N, 3)
+        self.starts = levels.start_rows(scenario, start)  # (N, 3) x, y, h or (N, 4) x, y, level, h
         self.source = _DensitySource(scenario, oracle, flags.shared_camera_cache)
         self.T = scenario.horizon
         self.nx, self.ny = scenario.world.shape
@@ -109,57 +114,56 @@ class _Planner:
         self.protected: set[int] = set(range(n)) if flags.start_cells else set()  # start cells kept free
 
     def reserved_for(self, i: int, others: dict[int, np.ndarray]) -> np.ndarray | None:
-        """``(T, nx, ny) bool`` cells robot ``i`` may not enter: the start cells of the other
+        """``(T, nx, ny) bool`` cells robot ``i`` may not enter (``(T, nx, ny, L)``, cells per
+        level, with ``planner.inter_robot: cell-and-level``): the start cells of the other
         :attr:`protected` robots at every step and the cells of the already planned robots
-        ``others`` (robot -> (T, 3) states) at each step."""
+        ``others`` (robot -> (T, 3 | 4) states) at each step."""
         if not self.constraints:
             return None
-        res = np.zeros((self.T, self.nx, self.ny), dtype=bool)
-        for j, (x, y, _h) in enumerate(self.starts):
+        res = levels.empty_reserved(self.sc)
+        for j, row in enumerate(self.starts):
             if j != i and j in self.protected:
-                res[:, x, y] = True
-        steps = np.arange(self.T)
+                levels.reserve_cell(res, row)
         for j, traj in others.items():
             if j != i:
-                res[steps, traj[:, 0], traj[:, 1]] = True
+                levels.occupied(self.sc, res, traj)
         return res
 
     def solve_robot(self, i: int, coverage: np.ndarray,
-                    reserved: np.ndarray | None) -> tuple[mdp.Solution, np.ndarray, int]:
+                    reserved: np.ndarray | None) -> tuple[levels.Solution, np.ndarray, int]:
         """Best trajectory of robot ``i`` given ``coverage (T, n_faces)`` from the other robots."""
         t0 = time.perf_counter()
-        x0, y0, h0 = (int(v) for v in self.starts[i])
-        space = mdp.build(self.sc.world, self.sc.motion, (x0, y0, h0), reserved=reserved)
+        space = levels.build_space(self.sc, self.starts[i], reserved=reserved)
         self.seconds["build"] += time.perf_counter() - t0
         if not space.reachable[-1].any():  # no collision-free trajectory of T steps
             raise _Stuck(i)
-        states = space.all_states()  # (n, 4) x, y, h, t; one oracle batch per time step
+        states = space.all_states()  # (n, 4) x, y, h, t [or (n, 5) x, y, l, h, t]; one batch per step
         dens = self.source(i, states)  # (n, F) float32
-        gains = marginal_gain(dens, coverage[states[:, 3]])  # (n,) float64
-        reward = np.zeros((self.T, self.nx, self.ny, self.K))
-        x, y, h, t = states.T
-        reward[t, x, y, h] = gains
+        gains = marginal_gain(dens, coverage[states[:, -1]])  # (n,) float64
+        reward = np.zeros(space.reachable.shape)  # (T, nx, ny, [L,] K)
+        idx = levels.index_of(states)
+        reward[idx] = gains
         t0 = time.perf_counter()
-        sol = mdp.solve(space, reward, self.eps, self.rule)
+        sol = levels.solve_space(space, reward, self.eps, self.rule)
         self.seconds["solve"] += time.perf_counter() - t0
-        index = np.full((self.T, self.nx, self.ny, self.K), -1, dtype=np.int64)
-        index[t, x, y, h] = np.arange(len(states))
-        tr = sol.trajectory
+        index = np.full(space.reachable.shape, -1, dtype=np.int64)
+        index[idx] = np.arange(len(states))
+        tr = np.asarray(sol.trajectory)
         steps = np.arange(self.T)
-        traj_dens = dens[index[steps, tr[:, 0], tr[:, 1], tr[:, 2]]]  # (T, F)
+        traj_dens = dens[index[(steps,) + tuple(tr.T)]]  # (T, F)
         return sol, traj_dens, space.n_states
 
     def value_of(self, traj: np.ndarray, dens: np.ndarray, coverage: np.ndarray) -> float:
         """Robot objective of a fixed trajectory: marginal view rewards plus stationary rewards."""
         actions = np.diff(traj, axis=0)
-        stationary = stationary_flags(actions, self.authors_stationary)
+        stationary = levels.stationary(actions, self.authors_stationary)
         return float(marginal_gain(dens, coverage).sum()) + self.eps * float(stationary.sum())
 
     def robot_plan(self, i: int, traj: np.ndarray, dens: np.ndarray, n_states: int) -> RobotPlan:
-        actions = np.diff(traj, axis=0)  # (T-1, 3); the heading column does not matter here
+        actions = np.diff(traj, axis=0)  # (T-1, 3 | 4); the heading column does not matter here
         robot = self.sc.robots[i]
-        return RobotPlan(name=robot.name, camera=robot.camera, poses=state_poses(self.sc.world, self.K, traj),
-                         densities=dens, states=traj, stationary=stationary_flags(actions, self.authors_stationary),
+        return RobotPlan(name=robot.name, camera=robot.camera, poses=levels.poses(self.sc, traj),
+                         densities=dens, states=traj, stationary=levels.stationary(actions, self.authors_stationary),
                          states_explored=int(n_states))
 
 

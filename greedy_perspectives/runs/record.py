@@ -108,7 +108,7 @@ def wrapped_poses(poses: np.ndarray) -> np.ndarray:
 
 def _trajectories(result: PlanResult) -> list[dict]:
     """Per robot: name, camera tilt (rad), poses (H x [x, y, z, yaw] in m, m, m, rad; yaw in
-    [0, 2 pi)), states, flags."""
+    [0, 2 pi)), states (with altitude levels ``x, y, level, heading``, and ``levels``), flags."""
     robots = []
     for r in result.robots:
         entry: dict[str, Any] = {"name": r.name, "tilt": r.camera.tilt,
@@ -116,6 +116,8 @@ def _trajectories(result: PlanResult) -> list[dict]:
                                  "states_explored": int(r.states_explored)}
         if r.states is not None:
             entry["states"] = r.states.tolist()
+            if r.states.shape[1] == 4:  # x, y, level, heading: altitude levels (z is in the poses)
+                entry["levels"] = r.states[:, 2].tolist()
         if r.stationary is not None:
             entry["stationary"] = r.stationary.astype(int).tolist()
         robots.append(entry)
@@ -163,7 +165,8 @@ def _csv_text(result: PlanResult) -> str:
     for r in result.robots:
         head += [f"{r.name}.{k}" for k in ("x", "y", "z", "yaw")]
         if r.states is not None:
-            head += [f"{r.name}.{k}" for k in ("cx", "cy", "heading")]
+            cols = ("cx", "cy", "level", "heading") if r.states.shape[1] == 4 else ("cx", "cy", "heading")
+            head += [f"{r.name}.{k}" for k in cols]
     w.writerow(head)
     poses = [wrapped_poses(r.poses) for r in result.robots]
     for t in range(result.horizon):

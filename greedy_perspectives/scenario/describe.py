@@ -43,6 +43,10 @@ def describe(sc: Scenario, draw_map: bool = True) -> str:
     lines.append(f"  motion     {m.headings} headings; {src}: <= {m.max_translation:g} m "
                  f"({len(m.translations(g))} moves incl. staying), <= {m.max_heading_change:.4g} rad "
                  f"(heading changes {', '.join(f'{int(k):+d}' if k else '0' for k in sorted(dh))})")
+    if m.altitudes:
+        lines.append(f"  altitudes  {len(m.altitudes)} levels at {', '.join(f'{z:g}' for z in m.altitudes)} m, "
+                     f"<= {m.max_climb} level{'s' if m.max_climb != 1 else ''} per step; inter-robot rule "
+                     f"{sc.planner.inter_robot}")
     lines += _actor_lines(sc) + _robot_lines(sc) + _start_lines(sc)
     p = sc.planner
     lines.append(f"  planner    stationary reward {p.stationary_reward:g}, inter-robot constraints "
@@ -157,9 +161,17 @@ def summary(sc: Scenario) -> dict[str, Any]:
                   "flight_altitude": w.flight_altitude, "horizon": w.horizon, "time_step": w.time_step,
                   "height_map_file": w.height_map_file, "obstacle_cells": int((hm > 0).sum()),
                   "blocking_cells": int(w.blocked.sum()), "max_height": float(hm.max())},
-        "motion": {**_plain(m), "moves": len(m.translations(w.grid_size)),
+        "motion": {**_defaults_dropped(_plain(m), not m.altitudes, ("altitudes", "max_climb")),
+                   "moves": len(m.translations(w.grid_size)),
                    "heading_changes": sorted(int(k) for k in m.heading_changes())},
         "actors": actors, "robots": robots, "starts_file": sc.starts_file,
         "start_states": [sc.start_states(k).tolist() for k in range(sc.n_starts)],
-        "planner": _plain(sc.planner), "formation": _plain(sc.formation),
+        "planner": _defaults_dropped(_plain(sc.planner), sc.planner.inter_robot == "cell", ("inter_robot",)),
+        "formation": _plain(sc.formation),
     }
+
+
+def _defaults_dropped(d: dict[str, Any], drop: bool, keys: tuple[str, ...]) -> dict[str, Any]:
+    """``d`` without ``keys`` when ``drop``: the altitude settings appear only where they are used,
+    so a single-altitude scenario's summary (and its runs' ``scenario_digest``) is as before them."""
+    return {k: v for k, v in d.items() if not (drop and k in keys)}

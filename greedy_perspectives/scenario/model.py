@@ -55,6 +55,12 @@ MAX_CYLINDER_SIDES = 256  # sides of a cylinder actor: one reward face each
 MAX_ROBOTS_PER_ACTOR = 64  # formation robots around one actor: one camera and one render each
 MAX_ORIENTATIONS = 360  # formation orientations per step: one render batch each
 MAX_MEMO_BYTES = 2 * 1024**3  # bytes: the oracle's dense memo, horizon x nx x ny x headings x faces x 4
+MAX_LEVELS = 16  # altitude levels (motion.altitudes): the state graph and the renders grow with them
+MAX_CLIMB = MAX_LEVELS - 1  # levels per step (motion.max_climb): more than every level is meaningless
+#: ``planner.inter_robot``: what two robots may not share at one step. ``cell``: the grid cell at
+#: any level (the default: vertical separation is not assumed safe); ``cell-and-level``: the cell
+#: at the same altitude level (robots may stack).
+INTER_ROBOT_RULES = ("cell", "cell-and-level")
 
 # Tolerance for "within the maximum translation / rotation" comparisons, so that a bound written
 # as 0.7854 admits the heading step 2 pi / 8 = 0.785398... and sqrt(2) is admitted by 1.4143.
@@ -193,12 +199,28 @@ class MotionModel:
     ``max_translation`` (m) and ``max_heading_change`` (rad) bound one time step; when the
     scenario gives velocities instead they have been multiplied by the time step (``source``
     says which form the file used).
+
+    ``altitudes`` (m, strictly increasing) are the flight levels a robot may choose, level ``l``
+    at ``altitudes[l]``; ``()`` (the default) is the single level at the world's flight altitude
+    (:attr:`Scenario.altitudes`), the paper's model. ``max_climb`` bounds the level change per
+    step (levels; it has no effect with one level).
     """
 
     headings: int
     max_translation: float  # m per step
     max_heading_change: float  # rad per step
     source: str = "per-step"  # "per-step" or "velocity"
+    altitudes: tuple[float, ...] = ()  # m, increasing; () = (world.flight_altitude,)
+    max_climb: int = 1  # levels per step
+
+    def level_changes(self, n_levels: int) -> np.ndarray:
+        """``(n,) int64`` level steps within ``max_climb`` among ``n_levels`` levels, ordered
+        0, -1, +1, -2, +2, ... (part of the tie-break rule: staying at a level first, then down)."""
+        kmax = min(int(self.max_climb), max(int(n_levels) - 1, 0))
+        out = [0]
+        for k in range(1, kmax + 1):
+            out += [-k, k]
+        return np.array(out, dtype=np.int64)
 
     def translations(self, grid_size: float) -> np.ndarray:
         """``(n, 2) int64`` cell offsets ``(dx, dy)`` within ``max_translation``, stay first.
@@ -237,6 +259,7 @@ class PlannerSettings:
     stationary_reward: float = 100.0  # epsilon of eq. stationary, per robot per step without translation
     inter_robot_constraints: bool = True
     round_robin_iterations: int = 5
+    inter_robot: str = "cell"  # one of INTER_ROBOT_RULES: what two robots may not share at a step
 
 
 @dataclass(frozen=True)
@@ -292,6 +315,26 @@ class Scenario:
         """``(n_robots, 3) int64`` discrete start states ``(x, y, heading)`` of configuration ``k``."""
         return start_state_of(self.start_poses(k), self.world.grid_size, self.motion.headings)
 
+    @property
+    def altitudes(self) -> tuple[float, ...]:
+        """The flight levels in m, increasing: ``motion.altitudes``, or the flight altitude alone."""
+        return tuple(self.motion.altitudes) or (float(self.world.flight_altitude),)
+
+    @property
+    def n_levels(self) -> int:
+        """Number of altitude levels (1: the paper's single flight altitude)."""
+        return len(self.altitudes)
+
+    def start_levels(self, k: int = 0) -> np.ndarray:
+        """``(n_robots,) int64`` altitude level of each start pose of configuration ``k`` (the level
+        whose altitude is the pose's z; the reader checks that there is one)."""
+        return level_of(self.start_poses(k)[:, 2], self.altitudes)
+
+    def level_blocked(self) -> np.ndarray:
+        """``(n_levels, nx, ny) bool``: cells blocked at each level (height >= that altitude)."""
+        hm = self.world.height_map
+        return np.stack([hm >= z for z in self.altitudes])
+
     def with_robots(self, n: int) -> Scenario:
         """The same scenario with only its first ``n`` robots (the paper's scaling experiment)."""
         if not 1 <= n <= self.n_robots:
@@ -305,6 +348,18 @@ def start_state_of(poses: np.ndarray, grid_size: float, headings: int) -> np.nda
     ij = np.floor(poses[:, :2] / grid_size).astype(np.int64)
     h = np.trunc(poses[:, 3] / (2.0 * math.pi / headings)).astype(np.int64) % headings
     return np.concatenate([ij, h[:, None]], axis=1)
+
+
+ALTITUDE_TOL = 1e-9  # m: a start's z matches a level's altitude within this (the CSV's decimals)
+
+
+def level_of(z: ArrayLike, altitudes: tuple[float, ...]) -> np.ndarray:
+    """``(n,) int64`` index of the level whose altitude equals each ``z (n,)`` m (within
+    :data:`ALTITUDE_TOL`), ``-1`` where none does."""
+    z = np.asarray(z, dtype=np.float64).reshape(-1)
+    alt = np.asarray(altitudes, dtype=np.float64)
+    match = np.abs(z[:, None] - alt[None, :]) <= ALTITUDE_TOL  # (n, L)
+    return np.where(match.any(axis=1), np.argmax(match, axis=1), -1).astype(np.int64)
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

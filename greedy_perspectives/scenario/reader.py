@@ -29,6 +29,7 @@ import os
 import re
 import reprlib
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -41,10 +42,13 @@ from .model import (
     DEFAULT_FAR,
     DEFAULT_NEAR,
     DEFAULT_RENDER_SCALE,
+    INTER_ROBOT_RULES,
+    MAX_CLIMB,
     MAX_CYLINDER_SIDES,
     MAX_HEADINGS,
     MAX_HEIGHT,
     MAX_HORIZON,
+    MAX_LEVELS,
     MAX_MEMO_BYTES,
     MAX_ORIENTATIONS,
     MAX_RENDER_SIDE,
@@ -247,11 +251,12 @@ def _number_list(v: Any, file: str, key: str, length: int, what: str) -> list[fl
 
 _TOP_KEYS = ("name", "description", "world", "motion", "actors", "robots", "planner", "formation", "starts")
 _WORLD_KEYS = ("height_map", "grid_size", "flight_altitude", "time_step", "horizon")
-_MOTION_KEYS = ("headings", "max_translation", "max_heading_change", "max_speed", "max_yaw_rate")
+_MOTION_KEYS = ("headings", "max_translation", "max_heading_change", "max_speed", "max_yaw_rate", "altitudes",
+                "max_climb")
 _CAMERA_KEYS = ("focal", "width", "height", "tilt", "render_scale", "near", "far")
 _ACTOR_KEYS = ("name", "shape", "trajectory")
 _ROBOT_KEYS = ("name", "camera", "start")
-_PLANNER_KEYS = ("stationary_reward", "inter_robot_constraints", "round_robin_iterations")
+_PLANNER_KEYS = ("stationary_reward", "inter_robot_constraints", "round_robin_iterations", "inter_robot")
 _FORMATION_KEYS = ("robots_per_actor", "radius", "height", "orientations", "camera")
 _SHAPE_KEYS = {"box": ("type", "width", "length", "height"), "cylinder": ("type", "radius", "height", "sides")}
 
@@ -348,7 +353,9 @@ def _world(node: _Node, base: Path) -> World:
     return world
 
 
-def _motion(node: _Node, time_step: float, grid_size: float) -> MotionModel:
+def _motion(node: _Node, world: World) -> MotionModel:
+    """The motion model; its altitudes as :func:`_altitudes` reads them."""
+    time_step, grid_size = world.time_step, world.grid_size
     node.check(_MOTION_KEYS)
     headings = node.number("headings", minimum=1, integer=True, maximum=MAX_HEADINGS,
                            why="MAX_HEADINGS: the state graph and the memo grow with it")
@@ -367,7 +374,34 @@ def _motion(node: _Node, time_step: float, grid_size: float) -> MotionModel:
         motion = MotionModel(headings, node.number("max_translation", minimum=0, maximum=reach,
                                                    why=_TRANSLATION_WHY),
                              node.number("max_heading_change", minimum=0), "per-step")
-    return motion
+    max_climb = node.number("max_climb", default=1, minimum=1, integer=True, maximum=MAX_CLIMB,
+                            why=f"MAX_CLIMB: at most {MAX_CLIMB} levels apart")
+    return replace(motion, altitudes=_altitudes(node, world.flight_altitude), max_climb=max_climb)
+
+
+def _altitudes(node: _Node, flight_altitude: float) -> tuple[float, ...]:
+    """``motion.altitudes``: 1..MAX_LEVELS strictly increasing altitudes (m), each > 0 and <=
+    MAX_HEIGHT. Absent, or the flight altitude alone, is the paper's single level: ``()``."""
+    if node.data.get("altitudes") is None:
+        return ()
+    raw = node.raw("altitudes")
+    expected = f"a list of 1 to {MAX_LEVELS} increasing altitudes in m, e.g. [3, 5, 7]"
+    if not isinstance(raw, list) or not raw:
+        raise node.error("altitudes", f"expected {expected}, got {_show(raw)} ({_type_name(raw)})")
+    if len(raw) > MAX_LEVELS:
+        raise node.error("altitudes", f"{len(raw)} levels, more than MAX_LEVELS {MAX_LEVELS} (the state graph "
+                                      f"and the renders grow with them)")
+    key = node.key("altitudes")
+    alts = [_check_number(v, node.file, f"{key}[{i}]", positive=True) for i, v in enumerate(raw)]
+    for i, z in enumerate(alts):
+        if z > MAX_HEIGHT:
+            raise ScenarioError(node.file, f"{key}[{i}]", f"must be <= {MAX_HEIGHT:g} ({_HEIGHT_WHY}), got {z:g}")
+        if i and not z > alts[i - 1]:
+            raise ScenarioError(node.file, f"{key}[{i}]", f"altitudes must be strictly increasing, got {z:g} "
+                                                          f"after {alts[i - 1]:g}")
+    if alts == [float(flight_altitude)]:
+        return ()
+    return tuple(alts)
 
 
 def _shape(node: _Node) -> Box | Cylinder:
@@ -420,7 +454,13 @@ def _planner(node: _Node | None) -> PlannerSettings:
         inter_robot_constraints=node.boolean("inter_robot_constraints", default=d.inter_robot_constraints),
         round_robin_iterations=node.number("round_robin_iterations", default=d.round_robin_iterations,
                                            minimum=1, integer=True),
+        inter_robot=node.string("inter_robot", default=d.inter_robot),
     )
+    if p.inter_robot not in INTER_ROBOT_RULES:
+        close = difflib.get_close_matches(p.inter_robot, list(INTER_ROBOT_RULES), n=1)
+        hint = f" (did you mean '{close[0]}'?)" if close else ""
+        raise node.error("inter_robot", f"expected one of {', '.join(INTER_ROBOT_RULES)}, got "
+                                        f"{p.inter_robot!r}{hint}")
     return p
 
 
@@ -440,7 +480,8 @@ def _formation(node: _Node | None) -> FormationSettings | None:
     return f
 
 
-def _starts(top: _Node, robots: tuple[Robot, ...], world: World, base: Path) -> tuple[list[np.ndarray], str]:
+def _starts(top: _Node, robots: tuple[Robot, ...], world: World, base: Path,
+            altitudes: tuple[float, ...] = ()) -> tuple[list[np.ndarray], str]:
     """The start configurations, from the ``starts`` CSV or the robots' own ``start`` poses (one of
     the two, never both), checked; and the CSV's name as written (``""`` without one)."""
     file = top.file
@@ -456,14 +497,15 @@ def _starts(top: _Node, robots: tuple[Robot, ...], world: World, base: Path) -> 
         csv_path = base / starts_rel
         configs = read_starts_csv(csv_path, len(robots))
         _check_starts(configs, world, str(csv_path),
-                      lambda k, r: f"configuration {k}, robot {r} (line {_csv_line(csv_path, k * len(robots) + r)})")
+                      lambda k, r: f"configuration {k}, robot {r} (line {_csv_line(csv_path, k * len(robots) + r)})",
+                      altitudes)
         return configs, starts_rel
     if not all(has_own):
         i = has_own.index(False)
         raise ScenarioError(file, f"robots[{i}].start", "missing (give every robot a start pose, or a "
                                                         "'starts' CSV file at the top level)")
     configs = [np.array([r.start for r in robots], dtype=np.float64)]
-    _check_starts(configs, world, file, lambda k, r: f"robots[{r}].start")
+    _check_starts(configs, world, file, lambda k, r: f"robots[{r}].start", altitudes)
     return configs, ""
 
 
@@ -547,7 +589,7 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
     name = _name(top, base.name or path.stem)
     description = top.string("description", default="")
     world = _world(top.section("world"), base)
-    motion = _motion(top.section("motion"), world.time_step, world.grid_size)
+    motion = _motion(top.section("motion"), world)
 
     actors_raw = top.items("actors", "a list of actors")
     if not actors_raw:
@@ -564,7 +606,7 @@ def from_dict(data: Any, path: str | os.PathLike) -> Scenario:
 
     planner = _planner(top.child("planner", None))
     formation = _formation(top.child("formation", None))
-    configs, starts_file = _starts(top, robots, world, base)
+    configs, starts_file = _starts(top, robots, world, base, motion.altitudes)
     return Scenario(name=name, description=description, world=world, motion=motion, actors=actors,
                     robots=robots, planner=planner, formation=formation,
                     starts=tuple(_readonly(c) for c in configs), path=file, starts_file=starts_file)

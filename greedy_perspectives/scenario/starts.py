@@ -5,9 +5,10 @@ data rows ``kN .. kN+N-1``. A header line ``x,y,z,theta`` is optional, blank lin
 stray spaces around numbers are tolerated (the shipped corridor file has ``9,8 ,5,1.5``). Every
 problem is a :class:`~greedy_perspectives.errors.ScenarioError` naming the CSV and the line.
 
-A start pose must lie on the map, outside blocked cells, at the flight altitude, and no two robots
-of one configuration may start in the same cell; the first offending pose (configuration by
-configuration, robot by robot) is reported.
+A start pose must lie on the map, at the flight altitude (with ``motion.altitudes``: at one of
+them, which gives the robot's start level), outside the cells blocked at that altitude, and no two
+robots of one configuration may start in the same cell (at any level); the first offending pose
+(configuration by configuration, robot by robot) is reported.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ScenarioError
-from .model import World
+from .model import World, level_of
 
 _HEADER = ["x", "y", "z", "theta"]
 
@@ -87,12 +88,14 @@ def _row(fields: list[str], cells: list[str], file: str, where: str) -> list[flo
 
 
 def _check_starts(configs: list[np.ndarray], world: World, file: str,
-                  where: Callable[[int, int], str]) -> None:
-    """Raise for the first start pose off the map, in a blocked cell, off the flight altitude or in
-    another robot's cell; ``where(k, r)`` names configuration ``k``'s robot ``r`` in the message."""
+                  where: Callable[[int, int], str], altitudes: tuple[float, ...] = ()) -> None:
+    """Raise for the first start pose off the map, off the flight altitude (or every one of
+    ``altitudes``), in a cell blocked at its altitude or in another robot's cell; ``where(k, r)``
+    names configuration ``k``'s robot ``r`` in the message."""
+    if altitudes:
+        _check_levels(configs, altitudes, file, where)
     nx, ny = world.shape
     g = world.grid_size
-    blocked = world.blocked
     for k, poses in enumerate(configs):
         seen: dict[tuple[int, int], int] = {}
         for r, (x, y, z, _theta) in enumerate(poses):
@@ -101,16 +104,29 @@ def _check_starts(configs: list[np.ndarray], world: World, file: str,
             if not (0 <= i < nx and 0 <= j < ny):
                 raise ScenarioError(file, loc, f"start ({x:g}, {y:g}) is outside the map "
                                                f"(x in [0, {nx * g:g}), y in [0, {ny * g:g}))")
-            if blocked[i, j]:
+            alt = z if altitudes else world.flight_altitude
+            if world.height_map[i, j] >= alt:
+                what = "altitude" if altitudes else "flight altitude"
                 raise ScenarioError(file, loc, f"start ({x:g}, {y:g}) is inside blocked cell [{i}, {j}] "
-                                               f"(height {world.height_map[i, j]:g} >= flight altitude "
-                                               f"{world.flight_altitude:g})")
-            if abs(z - world.flight_altitude) > 1e-9:
+                                               f"(height {world.height_map[i, j]:g} >= {what} {alt:g})")
+            if not altitudes and abs(z - world.flight_altitude) > 1e-9:
                 raise ScenarioError(file, loc, f"start z = {z:g}, robots fly at the flight altitude "
                                                f"{world.flight_altitude:g}")
             if (i, j) in seen:
                 raise ScenarioError(file, loc, f"robots {seen[(i, j)]} and {r} both start in cell [{i}, {j}]")
             seen[(i, j)] = r
+
+
+def _check_levels(configs: list[np.ndarray], altitudes: tuple[float, ...], file: str,
+                  where: Callable[[int, int], str]) -> None:
+    """Raise for the first start pose whose z is none of ``altitudes`` (m)."""
+    for k, poses in enumerate(configs):
+        levels = level_of(poses[:, 2], altitudes)
+        if (levels < 0).any():
+            r = int(np.argmax(levels < 0))
+            shown = ", ".join(f"{a:g}" for a in altitudes)
+            raise ScenarioError(file, where(k, r), f"start z = {poses[r, 2]:g} is not one of motion.altitudes "
+                                                   f"[{shown}] (the start's altitude gives its level)")
 
 
 def _csv_line(path: Path, row: int) -> int:
