@@ -20,8 +20,9 @@ Tie-break rule (deterministic, part of the contract): among actions of equal val
 wins in the order moves-major, then level changes, then turns: the moves in
 ``MotionModel.translations`` order, the level changes in ``MotionModel.level_changes`` order (stay,
 -1, +1, -2, ...: the lower level first) and the turns in ``MotionModel.heading_changes`` order.
-It is a running first-maximum over the actions in that order (strictly greater replaces), which
-is ``np.argmax``'s rule, without tolerances.
+It is ``np.argmax``'s first-maximum rule, without tolerances: the turns of one (move, level
+change) pair, which all earn the same bonus, are compared on their value-to-go, and the pairs on
+bonus plus the best turn's value-to-go (``_backward``).
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mdp import _check_horizon, _pull, _push, _readonly
+from .mdp import _axis_slices, _check_horizon, _push, _readonly
 from .scenario import MotionModel, World
 
 __all__ = ["LevelSpace", "LevelSolution", "build", "solve", "stationary_flags"]
@@ -215,8 +216,12 @@ def solve(space: LevelSpace, reward: np.ndarray, stationary_reward: float = 0.0,
     taken = np.empty((max(T - 1, 0), 4), dtype=np.int64)
     s = np.array(space.start, dtype=np.int64)
     traj[0] = s
+    n_t = len(space.turns)
     for t in range(T - 1):
-        a = actions[policy[(t,) + tuple(s)]]
+        pair = int(policy[(t,) + tuple(s)])
+        m, c = divmod(pair, len(space.climbs))
+        target = s[:3] + np.array([space.moves[m][0], space.moves[m][1], space.climbs[c]])
+        a = actions[pair * n_t + _turn(space, values[t + 1], target, int(s[3]))]
         taken[t] = a
         s = s + a
         s[3] %= K
@@ -227,31 +232,49 @@ def solve(space: LevelSpace, reward: np.ndarray, stationary_reward: float = 0.0,
 
 def _backward(space: LevelSpace, reward: np.ndarray, bonus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Values ``(T, nx, ny, L, K)`` (``-inf`` unreachable or dead end) and the policy
-    ``(T-1, nx, ny, L, K) int64`` (action index, the first maximum in action order)."""
+    ``(T-1, nx, ny, L, K) int64``: the index ``m * n_climbs + c`` of the best (move, level change)
+    pair, the first maximum in order; :func:`_turn` picks the turn when the policy is followed.
+
+    The bonus depends on the move and level change only, and a turn's value only on the target
+    state, so the maximum is taken in stages: over the turns (``turned[x, y, l, h] = max_j
+    V[x, y, l, (h + dh_j) % K]``), then over the (move, level change) pairs of ``bonus + turned``
+    at the target. The values are those of one maximum over all actions, bit for bit (adding the
+    same bonus keeps the maximum)."""
     reach = space.reachable
     T = reach.shape[0]
-    n_c, n_t = len(space.climbs), len(space.turns)
+    n_m, n_c, n_t = len(space.moves), len(space.climbs), len(space.turns)
+    shape = reach.shape[1:]  # (nx, ny, L, K)
+    pair_bonus = bonus.reshape(n_m, n_c, n_t)[:, :, 0].reshape((n_m * n_c,) + (1,) * 4)
     values = np.full(reach.shape, -np.inf, dtype=np.float64)
-    policy = np.zeros((max(T - 1, 0),) + reach.shape[1:], dtype=np.int64)
+    policy = np.zeros((max(T - 1, 0),) + shape, dtype=np.int64)
     values[T - 1] = np.where(reach[T - 1], reward[T - 1], -np.inf)
+    q = np.empty((n_m, n_c) + shape, dtype=np.float64)  # (n_m, n_c, nx, ny, L, K)
+    flat = q.reshape((n_m * n_c,) + shape)  # a view, pairs in action order
     for t in range(T - 2, -1, -1):
         nxt = values[t + 1]
-        best_q = np.full(reach.shape[1:], -np.inf)
-        best = np.zeros(reach.shape[1:], dtype=np.int64)
-        first = True
-        for m, (dx, dy) in enumerate(space.moves):
-            moved = _pull(nxt, int(dx), int(dy), -np.inf)  # moved[x, y] = V[t+1][x+dx, y+dy]
-            for c, dl in enumerate(space.climbs):
-                climbed = _shift_level(moved, int(dl), -np.inf, pull=True)
-                for j, dh in enumerate(space.turns):
-                    a = (m * n_c + c) * n_t + j
-                    q = bonus[a] + np.roll(climbed, -int(dh), axis=3)
-                    if first:
-                        best_q, first = q, False
-                        continue
-                    better = q > best_q
-                    best_q = np.where(better, q, best_q)
-                    best[better] = a
-        values[t] = np.where(reach[t], reward[t] + best_q, -np.inf)
-        policy[t] = best
+        turned = nxt if n_t == 1 else np.max([np.roll(nxt, -int(dh), axis=3) for dh in space.turns], axis=0)
+        for c, dl in enumerate(space.climbs):
+            climbed = _shift_level(turned, int(dl), -np.inf, pull=True)  # [.., l, h] reads level l + dl
+            for m, (dx, dy) in enumerate(space.moves):
+                _pull_into(q[m, c], climbed, int(dx), int(dy))
+        flat += pair_bonus
+        k = np.argmax(flat, axis=0)  # first maximum over (move, level change)
+        values[t] = np.where(reach[t], reward[t] + flat.max(axis=0), -np.inf)
+        policy[t] = k
     return values, policy
+
+
+def _pull_into(out: np.ndarray, a: np.ndarray, dx: int, dy: int) -> None:
+    """``out[x, y] = a[x + dx, y + dy]``, ``-inf`` where that is off the map (``_pull`` in place)."""
+    out.fill(-np.inf)
+    sx, tx = _axis_slices(-dx, a.shape[0])
+    sy, ty = _axis_slices(-dy, a.shape[1])
+    out[tx, ty] = a[sx, sy]
+
+
+def _turn(space: LevelSpace, nxt: np.ndarray, target: np.ndarray, h: int) -> int:
+    """The turn index from source heading ``h`` into ``target = (x, y, level)`` at ``t + 1``: the
+    first maximum of ``nxt[x, y, level, (h + dh_j) % K]`` over the turns ``j`` in order."""
+    K = space.headings
+    row = nxt[int(target[0]), int(target[1]), int(target[2])]  # (K,)
+    return int(np.argmax(row[(h + space.turns) % K]))

@@ -104,7 +104,8 @@ def test_a_start_altitude_not_in_the_list_is_an_error(tmp_path):
     msg = error(tmp_path, base(tmp_path, z=(5, 6), altitudes=[3, 5, 7]))
     assert "robots[1].start: start z = 6 is not one of motion.altitudes [3, 5, 7]" in msg
     # without levels the flight altitude rule stands, as before
-    assert "robots[1].start: start z = 6, robots fly at the flight altitude 5" in error(tmp_path, base(tmp_path, z=(5, 6)))
+    plain = error(tmp_path, base(tmp_path, z=(5, 6)))
+    assert "robots[1].start: start z = 6, robots fly at the flight altitude 5" in plain
 
 
 def test_a_start_is_blocked_at_its_own_level_only(tmp_path):

@@ -123,6 +123,15 @@ def _pose_key(t: int, pose: np.ndarray) -> bytes:
     return np.concatenate([[float(t)], np.asarray(pose, dtype=np.float64)]).tobytes()
 
 
+def _pose_keys(t: int, poses: np.ndarray) -> list[bytes]:
+    """:func:`_pose_key` of every row of ``poses (n, 4)`` (the same bytes, without a loop of
+    concatenations: a planner over altitude levels asks for ~10^5 poses at a time)."""
+    rows = np.empty((len(poses), 5), dtype=np.float64)
+    rows[:, 0] = float(t)
+    rows[:, 1:] = poses
+    return [r.tobytes() for r in rows]
+
+
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
@@ -270,7 +279,7 @@ class RewardOracle:
                 return self._posed_densities_at(cam, poses, placed, inside)
             t = step
         table = self._table(cam, inside)
-        keys = [_pose_key(int(t), p) for p in poses]
+        keys = _pose_keys(int(t), poses)
         missing = [i for i, k in enumerate(keys) if k not in table.poses]
         if missing and self._refresh(table):
             missing = [i for i, k in enumerate(keys) if k not in table.poses]
@@ -285,10 +294,9 @@ class RewardOracle:
                 table.poses[k] = v
             rows = np.concatenate([np.full((len(sel), 1), float(t)), sel], axis=1)
             self._persist(table, "poses", rows, values)
-        out = np.empty((len(poses), self.n_faces), dtype=np.float32)
-        for i, k in enumerate(keys):
-            out[i] = table.poses[k]
-        return out
+        if not keys:
+            return np.empty((0, self.n_faces), dtype=np.float32)
+        return np.stack([table.poses[k] for k in keys]).astype(np.float32, copy=False)
 
     # -- actors at explicit poses ---------------------------------------------------------------
 
@@ -405,8 +413,10 @@ class RewardOracle:
                 table.values[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = chunk.values
                 table.known[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = True
             else:
-                for r, v in zip(chunk.rows, chunk.values):
-                    table.poses[_pose_key(int(r[0]), r[1:])] = v
+                prow = np.asarray(chunk.rows, dtype=np.float64)  # (n, 5) t, x, y, z, yaw
+                for tt in np.unique(prow[:, 0]):
+                    sel = prow[:, 0] == tt
+                    table.poses.update(zip(_pose_keys(int(tt), prow[sel, 1:]), chunk.values[sel]))
             self.stats.disk_loaded += len(chunk.rows)
             loaded.append(chunk.path)
         if len(loaded) >= COMPACT_AT:
