@@ -202,12 +202,15 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
               help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@click.option("--no-altitude", is_flag=True, help="Skip the altitude study (sequential with altitudes 3/5/7 m "
+                                                  "against fixed 5 m, into OUT/altitude).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
-def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, user_dirs: tuple[str, ...],
-                  out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
+def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, no_altitude: bool,
+                  user_dirs: tuple[str, ...], out: str, workers: int | None, force: bool, executor: str,
+                  address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
     if only and user_dirs:
@@ -228,7 +231,8 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
             report, path = reproduce_scenarios(user_dirs, starts, **common)
         else:
             names = [n for part in only for n in part.split(",")] if only else None
-            report, path = reproduce(names, starts, log_every=bar.log_every, started=started, **common)
+            report, path = reproduce(names, starts, log_every=bar.log_every, started=started,
+                                     altitude=not no_altitude, **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

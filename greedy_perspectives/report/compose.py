@@ -23,6 +23,7 @@ from typing import Any
 from .. import __version__, paper
 from ..files import write_text_atomic
 from ..scenario import Scenario
+from .altitude import altitude_section
 from .claims import (
     BARELY_PCT,
     GAIN_TOL_PP,
@@ -73,6 +74,7 @@ class Parts:
     gl: dict[str, Any] | None
     command: str
     command_seconds: float | None = None  # the whole command so far: sweep, report, tables, figures
+    altitude: list[str] = field(default_factory=list)  # the altitude study's section (report/altitude.py)
     total_run_s: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -324,9 +326,13 @@ def _figures(p: Parts) -> list[str]:
     return L + _animations(made)
 
 
+def _altitude(p: Parts) -> list[str]:
+    return p.altitude
+
+
 #: The sections of REPORT.md after the header, in order.
 SECTIONS: tuple[Callable[[Parts], list[str]], ...] = (
-    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _timing, _figures)
+    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _timing, _figures, _altitude)
 
 
 def compose(p: Parts) -> str:
@@ -377,9 +383,10 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
         gl = rr.gl_info
     finally:
         rr.close()
+    altitude = altitude_section(out, figures)
     parts = Parts(data, scenarios, {t.key: t for t in tables}, {m: c for m, (_, c) in t2.items()}, cl, traj, made,
                   sweep_seconds, gl, command or _command(out, figures),
-                  None if started is None else time.perf_counter() - started)
+                  None if started is None else time.perf_counter() - started, altitude)
     path = out / "REPORT.md"
     write_text_atomic(path, compose(parts))
     return path

@@ -154,14 +154,16 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
               executor: str = "local", address: str | None = None, backend: str | None = None,
               cache_dir: PathLike | None = None, progress: Progress | None = None,
               on_swept: Callable[[SweepReport], None] | None = None, log_every: float | None = PROGRESS_EVERY_S,
-              started: float | None = None) -> tuple[SweepReport, Path]:
+              started: float | None = None, altitude: bool = True) -> tuple[SweepReport, Path]:
     """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
     :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
     ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
     (with ``figures``) ``figures/``. Returns the sweep's report and the path of REPORT.md.
     ``log_every``: seconds between the sweep's progress lines (:func:`~.sweep.sweep`); ``started``:
     the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
-    whole-command wall time."""
+    whole-command wall time. ``altitude``: also run the altitude study
+    (:mod:`~.study_altitude`) on the same scenarios and starts into ``out/altitude`` (after
+    ``on_swept``; its section of REPORT.md says "not run" without it)."""
     names = _check_names(only)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
     t0 = time.perf_counter()
@@ -171,6 +173,14 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     write_summary(out)
     if on_swept is not None:
         on_swept(report)
+    if altitude:
+        from .study_altitude import altitude_sweep
+
+        alt = altitude_sweep(Path(out) / "altitude", names, ks, workers=workers, force=force, executor=executor,
+                             backend=backend, cache_dir=cache_dir, address=address, log_every=log_every)
+        log.info(f"altitude study: {len(alt.done)} runs done, {len(alt.skipped)} already there, "
+                 f"{len(alt.failed)} failed, {alt.seconds:.0f} s")
+        report.failed.extend(alt.failed)  # a failed altitude run fails the command too
     from ..report import write_report
 
     path = write_report(out, figures=figures, sweep_seconds=report.seconds, progress=log.info,
