@@ -6,6 +6,7 @@ benchmark returns a JSON-ready ``dict``; its keys are part of the interface (``b
 
 - :func:`bench_render` (:mod:`.render`): the planning path against the naive full-frame path;
 - :func:`bench_plan` (:mod:`.plan`): planning with a cold and with warm oracle caches;
+- :func:`bench_altitude` (:mod:`.altitude`): three altitude levels against one, cold;
 - :func:`bench_service` (:mod:`.service`): the HTTP service against the in-process oracle;
 - :func:`bench_replan` (:mod:`.replan`): receding-horizon replan latency, cold cache;
 - :func:`self_test` (:mod:`.selftest`): ``doctor``'s throughput and exactness check;
@@ -14,6 +15,7 @@ benchmark returns a JSON-ready ``dict``; its keys are part of the interface (``b
 
 from __future__ import annotations
 
+from .altitude import bench_altitude
 from .common import machine_info
 from .plan import AUTHORS_SPLIT_SECONDS, AUTHORS_SPLIT_SOURCE, bench_plan
 from .render import bench_render
@@ -21,5 +23,5 @@ from .replan import bench_replan
 from .selftest import self_test
 from .service import bench_service
 
-__all__ = ["AUTHORS_SPLIT_SECONDS", "AUTHORS_SPLIT_SOURCE", "bench_plan", "bench_render", "bench_replan",
-           "bench_service", "machine_info", "self_test"]
+__all__ = ["AUTHORS_SPLIT_SECONDS", "AUTHORS_SPLIT_SOURCE", "bench_altitude", "bench_plan", "bench_render",
+           "bench_replan", "bench_service", "machine_info", "self_test"]

@@ -84,6 +84,29 @@ def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: st
         click.echo(_plan_line(res))
 
 
+def _altitude_line(res: dict) -> str:
+    return (f"altitude {res['scenario']} start {res['start']}: cold {res['single_cold_seconds']:.2f} s at one "
+            f"altitude, {res['levels_cold_seconds']:.2f} s at {'/'.join(f'{z:g}' for z in res['altitudes'])} m: "
+            f"{res['ratio']:.2f}x (target <= {res['target_ratio']:g}x; views rendered {res['rendered_ratio']:.2f}x)")
+
+
+@bench.command("altitude")
+@click.option("--scenario", "name", default="split", show_default=True)
+@click.option("--start", default=0, show_default=True)
+@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1))
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+@input_errors(start="--start", rounds="--rounds")
+def bench_altitude_cmd(name: str, start: int, rounds: int, as_json: bool, output: str | None) -> None:
+    """Cold plan with altitudes 3/5/7 m against one altitude, interleaved in one run."""
+    from ..bench import bench_altitude
+
+    res = bench_altitude(name, start, rounds=rounds, backend=options().gl, progress=None if as_json else log.info)
+    _emit(res, as_json, output)
+    if not as_json:
+        click.echo(_altitude_line(res))
+
+
 def _service_lines(res: dict) -> list[str]:
     out = []
     for size, r in (res.get("by_batch") or {str(res["batch"]): res}).items():
@@ -154,13 +177,14 @@ def bench_replan_cmd(cases: tuple[str, ...], as_json: bool, output: str | None) 
 @click.option("-o", "--output", type=click.Path(dir_okay=False), default="bench.json", show_default=True)
 def bench_all_cmd(output: str) -> None:
     """Every benchmark, one JSON file (what make bench runs)."""
-    from ..bench import bench_plan, bench_render, bench_replan, bench_service, machine_info
+    from ..bench import bench_altitude, bench_plan, bench_render, bench_replan, bench_service, machine_info
     from ..bench.render import scenario_records
 
     gl = options().gl
     res = {"machine": machine_info(), "render": bench_render(backend=gl, progress=log.info, sweep_steps=2),
            "plan": bench_plan(backend=gl, progress=log.info), "service": bench_service(backend=gl, progress=log.info),
-           "replan": bench_replan(backend=gl, progress=log.info)}
+           "replan": bench_replan(backend=gl, progress=log.info),
+           "altitude": bench_altitude(backend=gl, progress=log.info)}
     _emit(res, False, output)
     r, p = res["render"], res["plan"]
     for name, v in scenario_records(r).items():
@@ -168,6 +192,6 @@ def bench_all_cmd(output: str) -> None:
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
                f"(the authors' C++: about {p['authors_cpp_seconds']:.0f} s, a recorded reference, not measured here)")
-    for line in _service_lines(res["service"]) + _replan_lines(res["replan"]):
+    for line in _service_lines(res["service"]) + _replan_lines(res["replan"]) + [_altitude_line(res["altitude"])]:
         click.echo(line)
     click.echo(f"wrote {output}")
