@@ -21,6 +21,5 @@ def test_altitude_record_keys_and_counts():
     assert r["meets_target"] == (r["ratio"] <= 3.0)
     # three levels: more states and more views to render (cold: nothing comes from a cache)
     assert r["states_ratio"] > 1.5 and r["rendered_ratio"] > 1.5
-    assert r["levels"]["states"] == round(r["states_ratio"] * r["single"]["states"]) or r["states_ratio"] == round(
-        r["levels"]["states"] / r["single"]["states"], 3)
+    assert r["states_ratio"] == round(r["levels"]["states"] / r["single"]["states"], 3)
     assert 0 < r["single"]["rendered"] < r["levels"]["rendered"]

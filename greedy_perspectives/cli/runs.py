@@ -203,7 +203,8 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @click.option("--no-altitude", is_flag=True, help="Skip the altitude study (sequential with altitudes 3/5/7 m "
-                                                  "against fixed 5 m, into OUT/altitude).")
+                                                  "against fixed 5 m on the first 5 starts, into OUT/altitude; "
+                                                  "all 10: study altitude).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options

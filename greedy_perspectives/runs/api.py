@@ -162,7 +162,8 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     ``log_every``: seconds between the sweep's progress lines (:func:`~.sweep.sweep`); ``started``:
     the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
     whole-command wall time. ``altitude``: also run the altitude study
-    (:mod:`~.study_altitude`) on the same scenarios and starts into ``out/altitude`` (after
+    (:mod:`~.study_altitude`) on the same scenarios and the first
+    :data:`~.study_altitude.REPRODUCE_STARTS` of the starts into ``out/altitude`` (after
     ``on_swept``; its section of REPORT.md says "not run" without it)."""
     names = _check_names(only)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
@@ -174,9 +175,10 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     if on_swept is not None:
         on_swept(report)
     if altitude:
-        from .study_altitude import altitude_sweep
+        from .study_altitude import REPRODUCE_STARTS, altitude_sweep
 
-        alt = altitude_sweep(Path(out) / "altitude", names, ks, workers=workers, force=force, executor=executor,
+        alt_ks = list(range(10) if ks is None else ks)[:REPRODUCE_STARTS]
+        alt = altitude_sweep(Path(out) / "altitude", names, alt_ks, workers=workers, force=force, executor=executor,
                              backend=backend, cache_dir=cache_dir, address=address, log_every=log_every)
         log.info(f"altitude study: {len(alt.done)} runs done, {len(alt.skipped)} already there, "
                  f"{len(alt.failed)} failed, {alt.seconds:.0f} s")

@@ -40,12 +40,17 @@ from .summary import load_runs
 from .sweep import SweepReport, sweep
 from .tasks import Task
 
-__all__ = ["ALTITUDES", "FIXED_ALTITUDE", "PAYS_PCT", "variant_scenario", "altitude_tasks", "altitude_sweep",
-           "altitude_rows", "VARIANT_SUFFIX"]
+__all__ = ["ALTITUDES", "FIXED_ALTITUDE", "PAYS_PCT", "REPRODUCE_STARTS", "variant_scenario", "altitude_tasks",
+           "altitude_sweep", "altitude_rows", "VARIANT_SUFFIX"]
 
 ALTITUDES = (3.0, 5.0, 7.0)  # m: the levels the planner chooses from (issue 16)
 FIXED_ALTITUDE = 5.0  # m: the paper's flight altitude, every shipped scenario's
 PAYS_PCT = 0.5  # %: a start where altitude gains more than this counts as one where it pays
+#: Starts of each scenario the study runs inside ``reproduce`` (the first of those asked for): the
+#: reproduction's budget is 15 min cold on 2 cores and the study's variant runs cost about 2.4 times
+#: the paper's sequential runs (3 levels: about 3 times the views), so all 10 do not fit; ``study
+#: altitude`` runs every start by default.
+REPRODUCE_STARTS = 5
 VARIANT_SUFFIX = "-altitudes"
 
 
