@@ -104,7 +104,9 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     assert not re.search(r"^\| ❌ does not hold \|[^\n]*\| r_c: Split", text, re.M)  # r_c 0.0 from one start
     assert (out / "tables").is_dir() and list((out / "tables").glob("*.tex"))
     groups = {row["group"] for row in csv.DictReader(open(out / "summary.csv"))}
-    assert groups == {"main", "quirks", "round-robin"}
+    assert groups == {"main", "quirks", "round-robin"}  # the altitude study's runs are apart, in altitude/runs
+    assert len(list((out / "altitude" / "runs").glob("*.json"))) == 2
+    assert "## Altitude as a decision (issue 16)" in text and "| Split | 1 |" in text
 
 
 def test_reproduce_rejects_an_unknown_scenario_with_exit_code_2(tmp_path):
