@@ -129,10 +129,11 @@ def test_stacking_is_allowed_only_under_cell_and_level(tmp_path):
     tables[0][1:, 2, 2] = tables[1][1:, 2, 2] = 100.0
     for rule, expected in (("cell", 20.0), ("cell-and-level", 40.0)):
         sc = level_scenario(tmp_path, starts=((1, 1, 1, 0), (3, 3, 2, 0)), rule=rule, eps=0.0)
-        res = plan("exact", sc, LevelTable(tables), 0)
-        assert res.objective == pytest.approx(expected)  # 10 per robot-step at (2, 2): one robot or both
-        assert collisions(res, sc)[1] == 0
-        assert evaluate(res, sc).inter_robot_collisions == 0
+        for name in ("exact", "sequential", "round-robin"):
+            res = plan(name, sc, LevelTable(tables), 0)
+            assert res.objective == pytest.approx(expected), name  # 10 per robot-step at (2, 2): one robot or both
+            assert collisions(res, sc)[1] == 0
+            assert evaluate(res, sc).inter_robot_collisions == 0
 
 
 def test_flight_altitude_level_keys_as_the_plain_scenario(tmp_path, make_renderer):
