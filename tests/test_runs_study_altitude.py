@@ -90,8 +90,8 @@ def test_table_and_prose_are_generated_from_the_numbers(study_folder):
     folder, dist = study_folder
     rows = altitude_rows(folder)
     table = altitude_table(rows)
-    assert table[2] == ("| Corridor | 2 | 150.0 | 155.0 | +5.0% | 1/2 | 50%/0%/50% | 100% | x3.00 | x2.50 | x3.00 | "
-                        "2.0 -> 6.0 s (x3.00) |")
+    assert table[2] == ("| Corridor | 2 | 150.0 | 155.0 | +5.0% | 1/2 | 50%/0%/50% | 100% | x3.00 | 100 (x2.50) | "
+                        "x3.00 | 2.0 -> 6.0 s (x3.00) |")
     text = "\n".join(altitude_prose(rows))
     assert "by more than 0.5% in 1 of 1 scenarios; most in Corridor (+5.0%, 1 of 2 starts)." in text
     assert "50% of robot-steps at 3 m, 0% of robot-steps at 5 m, 50% of robot-steps at 7 m" in text
@@ -100,6 +100,19 @@ def test_table_and_prose_are_generated_from_the_numbers(study_folder):
     assert (f"At 3 m the robots are {closer} the actors than at 7 m: mean horizontal distance to the nearest "
             f"actor {dist[1]:.1f} m against {dist[0]:.1f} m") in text
     assert "x3.00 the states" in text and "x2.50 the views rendered" in text
+
+
+def test_fixed_runs_that_rendered_nothing_give_no_render_ratio(study_folder):
+    folder, _ = study_folder
+    for path in (folder / "runs").glob("*.json"):
+        rec = json.loads(path.read_text())
+        if rec["group"] == "altitude-fixed":
+            rec["cache"]["misses"] = 0
+            path.write_text(json.dumps(rec))
+    rows = altitude_rows(folder)
+    assert math.isnan(rows[0]["rendered_ratio"]) and rows[0]["altitudes_rendered"] == 100
+    assert "| x3.00 | 100 | x3.00 |" in altitude_table(rows)[2]
+    assert "views to render that the fixed runs did not need" in "\n".join(altitude_prose(rows))
 
 
 def test_section_without_runs_says_not_run(tmp_path):

@@ -26,6 +26,12 @@ def _z(levels: tuple[float, ...] = ALTITUDES) -> str:
     return "/".join(f"{z:g}" for z in levels)
 
 
+def _rendered(r: dict[str, Any]) -> str:
+    """Views the altitude runs rendered (mean), and the ratio to the fixed runs' where they rendered any."""
+    n = f"{r['altitudes_rendered']:,.0f}"
+    return n if math.isnan(r["rendered_ratio"]) else f"{n} (x{r['rendered_ratio']:.2f})"
+
+
 def altitude_table(rows: list[dict[str, Any]]) -> list[str]:
     """The Markdown table: one row per scenario."""
     head = (f"| Test | starts | fixed {FIXED_ALTITUDE:g} m | altitudes {_z()} m | gain | starts > {PAYS_PCT:g}% | "
@@ -37,7 +43,7 @@ def altitude_table(rows: list[dict[str, Any]]) -> list[str]:
         over = "-" if math.isnan(r["top_over_blocked"]) else f"{100 * r['top_over_blocked']:.0f}%"
         lines.append(f"| {r['scenario'].capitalize()} | {len(r['starts'])} | {r['fixed']:.1f} | {r['altitudes']:.1f} | "
                      f"{r['gain_pct']:+.1f}% | {r['pays']}/{len(r['starts'])} | {share} | {over} | "
-                     f"x{r['states_ratio']:.2f} | x{r['rendered_ratio']:.2f} | x{r['solve_ratio']:.2f} | "
+                     f"x{r['states_ratio']:.2f} | {_rendered(r)} | x{r['solve_ratio']:.2f} | "
                      f"{r['fixed_seconds']:.1f} -> {r['altitudes_seconds']:.1f} s (x{r['time_ratio']:.2f}) |")
     return lines
 
@@ -74,9 +80,12 @@ def altitude_prose(rows: list[dict[str, Any]]) -> list[str]:
         L.append(f"- **Close to actors.** At {ALTITUDES[0]:g} m the robots are {closer} the actors than at "
                  f"{ALTITUDES[-1]:g} m: mean horizontal distance to the nearest actor {low:.1f} m against "
                  f"{high:.1f} m (mean over scenarios).")
+    rendered = [r["rendered_ratio"] for r in rows if not math.isnan(r["rendered_ratio"])]
+    views = (f"x{np.mean(rendered):.2f} the views rendered" if rendered else
+             "views to render that the fixed runs did not need (they rendered none: their views were cached)")
     L.append(f"- **What it costs.** The MDP has x{np.mean([r['states_ratio'] for r in rows]):.2f} the states "
-             f"(mean over scenarios; {len(ALTITUDES)} levels), x{np.mean([r['rendered_ratio'] for r in rows]):.2f} "
-             f"the views rendered, x{np.mean([r['solve_ratio'] for r in rows]):.2f} the build + solve time and "
+             f"(mean over scenarios; {len(ALTITUDES)} levels), {views}, "
+             f"x{np.mean([r['solve_ratio'] for r in rows]):.2f} the build + solve time and "
              f"x{np.mean([r['time_ratio'] for r in rows]):.2f} the plan time (times as measured in the sweep, "
              f"with the oracle cache as it was: the state and render counts are the cache-independent cost).")
     coll = sum(r["altitudes_collisions"] for r in rows)

@@ -16,7 +16,8 @@ are), and :func:`altitude_rows` reads the table back from the run files:
 - where the robots fly: the share of robot-steps at each level; of the steps at the top level,
   the share over a cell that blocks the fixed altitude (flying over an obstacle the 5 m robots
   must go around); and the mean horizontal distance to the nearest actor at each level;
-- the cost: reachable states (the MDP's size), views rendered (cache misses), build + solve
+- the cost: reachable states (the MDP's size), views rendered (cache misses; the ratio is NaN
+  when the fixed runs rendered nothing, as after a reproduction's main sweep), build + solve
   seconds and total plan seconds, each as the variant's mean over the fixed one's.
 
 Times depend on the cache (a run rendering nothing is fast): the state and render counts are the
@@ -136,7 +137,8 @@ def altitude_rows(folder: str | os.PathLike[str]) -> list[dict[str, Any]]:
         gains = [100.0 * (b["per_robot_view_reward"] / a["per_robot_view_reward"] - 1.0) for a, b in zip(f, v)]
 
         def ratio(key: Any, f: list[dict[str, Any]] = f, v: list[dict[str, Any]] = v) -> float:
-            return _mean([key(b) for b in v]) / _mean([key(a) for a in f])
+            den = _mean([key(a) for a in f])  # 0 when the fixed runs rendered nothing (a warm cache)
+            return _mean([key(b) for b in v]) / den if den > 0 else math.nan
 
         rows.append({
             "scenario": name, "starts": ks,
@@ -150,6 +152,7 @@ def altitude_rows(folder: str | os.PathLike[str]) -> list[dict[str, Any]]:
                               for lv in range(len(ALTITUDES))],
             "states_ratio": ratio(lambda r: sum(r["states_explored"])),
             "rendered_ratio": ratio(lambda r: r["cache"].get("misses", 0)),
+            "altitudes_rendered": _mean([r["cache"].get("misses", 0) for r in v]),
             "solve_ratio": ratio(lambda r: r["seconds"]["build"] + r["seconds"]["solve"]),
             "time_ratio": ratio(lambda r: r["seconds"]["total"]),
             "fixed_seconds": _mean([r["seconds"]["total"] for r in f]),
