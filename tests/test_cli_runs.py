@@ -98,7 +98,9 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     assert not {"scaling", "large_gif", "forest_gif"} & {name for name, _ in figures}
     text = (out / "REPORT.md").read_text()
     assert "Table II" in text and "Split" in text
-    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s in all \(([\d.]+) s for the sweep;", text, re.M)
+    # past 2 min (the altitude study's two runs included) the total also shows minutes: "139.8 s (2.3 min)"
+    wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s(?: \([\d.]+ min\))? in all \(([\d.]+) s for the sweep;",
+                     text, re.M)
     assert wall and float(wall[1]) > float(wall[2]), text[:1500]
     assert "🔸 not enough runs to judge" in text and "(from 1 start(s); at least 3 needed)" in text
     assert not re.search(r"^\| ❌ does not hold \|[^\n]*\| r_c: Split", text, re.M)  # r_c 0.0 from one start
