@@ -301,10 +301,9 @@ class RewardOracle:
                 table.poses[k] = v
             rows = np.concatenate([np.full((len(sel), 1), float(t)), sel], axis=1)
             self._persist(table, "poses", rows, values)
-        out = np.empty((len(poses), self.n_faces), dtype=np.float32)
-        for i, k in enumerate(keys):
-            out[i] = table.poses[k]
-        return out
+        if not keys:
+            return np.empty((0, self.n_faces), dtype=np.float32)
+        return np.stack([table.poses[k] for k in keys]).astype(np.float32, copy=False)
 
     # -- actors at explicit poses ---------------------------------------------------------------
 
@@ -432,8 +431,10 @@ class RewardOracle:
                 table.values[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = chunk.values
                 table.known[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = True
             else:
-                for r, v in zip(chunk.rows, chunk.values):
-                    table.poses[_pose_key(int(r[0]), r[1:])] = v
+                prow = np.asarray(chunk.rows, dtype=np.float64)  # (n, 5) t, x, y, z, yaw
+                for tt in np.unique(prow[:, 0]):
+                    sel = prow[:, 0] == tt
+                    table.poses.update(zip(_pose_keys(int(tt), prow[sel, 1:]), chunk.values[sel]))
             self.stats.disk_loaded += len(chunk.rows)
             loaded.append(chunk.path)
         if len(loaded) >= COMPACT_AT:
