@@ -2,6 +2,8 @@
 // Actor triangles in world coordinates; in_id is the global face index + 1 (0 means "no face").
 // The written ID is in_id plus the view's ID base, so one bincount over many views' pixels gives
 // per-(view, face) counts.
+// Depth ties: actor triangles are drawn with a polygon offset towards the eye (ACTOR_DEPTH_OFFSET,
+// render/renderer.py), so an actor face wins a depth tie against a coplanar map face.
 in vec3 in_pos;
 in uint in_id;
 uniform sampler2D views;   // per-view table, see map.geom

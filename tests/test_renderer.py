@@ -741,3 +741,38 @@ def test_near_clip_from_inside_obstacles_equals_the_plain_full_frame_render(scen
         n_inside += len(poses)
         n_seeing += int((ref.sum(axis=1) > 0).sum())
     assert n_inside >= 5 and n_seeing >= 1, (n_inside, n_seeing)  # the case occurs and is not trivially empty
+
+# ------------------------------------------------------------------------------------------------
+# depth ties: an actor face wins against a coplanar map face (render/renderer.py, ACTOR_DEPTH_OFFSET)
+# ------------------------------------------------------------------------------------------------
+
+
+def _top_counts(make_renderer, cell_height: float | None, camera: Camera, pose) -> tuple[int, int]:
+    """The actor top's pixels (fast path, reference path) with a map cell ``[10, 11) x [10, 11)``
+    of ``cell_height`` (None: no cell) under the 1 x 1 x 2.5 m actor centred on (10, 10)."""
+    hm = np.zeros((20, 20))
+    if cell_height is not None:
+        hm[10, 10] = cell_height
+    geo = geometry(hm, [box_actor("a", [10.0, 10.0, 0.0])])
+    top = [i for i, n in enumerate(geo.face_names) if n.startswith("a/top")]
+    with make_renderer(geo) as r:
+        fast = r.counts(camera, np.array([pose]), 0)[0]
+        ref = r.counts(camera, np.array([pose]), 0, reference=True)[0]
+    return int(fast[top].sum()), int(ref[top].sum())
+
+
+def test_actor_face_wins_a_depth_tie_against_a_coplanar_map_cell(make_renderer):
+    # Straight down from 10 m above the actor's top (z = 12.5, focal 500 px): the 1 x 1 m top spans
+    # exactly 50 x 50 px around the image centre (edges on pixel boundaries), 2500 px. A map cell as
+    # tall as the actor covers a quarter of it, coplanar: the actor wins the tie, all 2500 px stay.
+    down = Camera(focal=500.0, width=800, height=600, tilt=0.0, render_scale=1.0)
+    above = [10.0, 10.0, 12.5, 0.0]
+    assert _top_counts(make_renderer, None, down, above) == (2500, 2500)
+    assert _top_counts(make_renderer, 2.5, down, above) == (2500, 2500)
+    # 1 cm taller, the cell is in front: it hides its quarter, 25 x 25 px, exactly
+    assert _top_counts(make_renderer, 2.51, down, above) == (1875, 1875)
+    # an oblique paper camera (tilt 1.0 rad, 5 m up, 6.5 m away): the coplanar cell changes nothing either
+    paper_cam = Camera(focal=2500.0, width=4000, height=3000, tilt=1.0)
+    oblique = [12.0, 6.0, 5.0, 0.6]
+    free = _top_counts(make_renderer, None, paper_cam, oblique)
+    assert free[0] > 1000 and _top_counts(make_renderer, 2.5, paper_cam, oblique) == free

@@ -16,6 +16,17 @@ Two paths give identical counts (``tests/test_renderer.py`` checks it on every p
   eye skipped in the geometry shader, and only that rectangle is reduced, either by reading it
   back and counting with numpy (``reduction="readback"``, the default: fastest on llvmpipe) or by
   a compute shader adding into a storage buffer (``reduction="compute"``).
+
+Depth ties (the stated rule): **an actor face wins a depth tie against the map.** Where an actor
+face and a map face are coplanar (Large: 2.5 m cells that 2.5 m actors overlap at t = 3 and 4,
+their tops at one height), plain depth testing would give each pixel to whichever surface's
+interpolated depth rounds lower, so the counts would depend on triangle order and on which map
+cells a pass draws. Actor triangles are therefore drawn with the polygon offset
+:data:`ACTOR_DEPTH_OFFSET` (``glPolygonOffset(factor, units)``: ``factor`` times the triangle's
+depth slope plus ``units`` times the depth buffer's resolution, towards the eye), in both paths and
+in :meth:`Renderer.image`. The offset is a few depth-buffer steps: it moves the actor forward by
+far less than a millimetre at the paper's distances, so only ties (and rounding-level near-ties)
+change hands; a map face genuinely in front still hides the actor.
 """
 
 from __future__ import annotations
@@ -34,9 +45,15 @@ from .culling import cull_views, disjoint_cover, hidden_actors, occluder_boxes, 
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
 
-__all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCTIONS", "ACTOR_COLORS"]
+__all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCTIONS", "ACTOR_COLORS",
+           "ACTOR_DEPTH_OFFSET"]
 
 REDUCTIONS = ("readback", "compute")
+
+#: ``glPolygonOffset(factor, units)`` of actor triangles: an actor face wins a depth tie (module
+#: doc). ``factor`` -1 covers the depth slope of an oblique face (the rounding of interpolated depth
+#: grows with it), ``units`` -2 two depth-buffer steps beyond it.
+ACTOR_DEPTH_OFFSET = (-1.0, -2.0)
 
 #: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1; the one palette,
 #: :data:`.palette.ACTOR_RGB`); map shades are grey.
@@ -362,9 +379,12 @@ class Renderer:
         # Actor meshes are closed and wound counter-clockwise from outside: culling their back
         # faces keeps a face turned away (the bottom, say) from winning a depth tie on a
         # silhouette edge. The map is never culled (a camera by a wall must not see through it).
+        # The polygon offset makes an actor face win a depth tie against a coplanar map face.
         self.ctx.enable(moderngl.CULL_FACE)
+        self.ctx.polygon_offset = ACTOR_DEPTH_OFFSET
         self.actor_prog["view"].value = view
         self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices, first=t * self.n_actor_vertices)
+        self.ctx.polygon_offset = (0.0, 0.0)
         self.ctx.disable(moderngl.CULL_FACE)
 
     def _counts_reference(self, camera: Camera, mvp: np.ndarray, poses: np.ndarray, t: int) -> np.ndarray:
@@ -553,8 +573,10 @@ class Renderer:
             self.map_color_vao.render(moderngl.POINTS, vertices=self.n_cells)
         self.actor_color["view"].value = 0
         self.ctx.enable(moderngl.CULL_FACE)
+        self.ctx.polygon_offset = ACTOR_DEPTH_OFFSET  # actors win depth ties, as in the counts
         self.actor_color_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices,
                                     first=t * self.n_actor_vertices)
+        self.ctx.polygon_offset = (0.0, 0.0)
         self.ctx.disable(moderngl.CULL_FACE)
         data = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(size[1], size[0], 3)
         return data[::-1].copy()
