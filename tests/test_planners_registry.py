@@ -67,7 +67,8 @@ def test_same_inputs_give_identical_plans(tiny):
 
 
 def test_registry_names_in_order_and_the_cli_choices():
-    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation", "exact", "receding"]
+    assert list(PLANNERS) == ["sequential", "nocol", "round-robin", "formation", "exact", "receding",
+                              "formation-tracking"]
     assert all(callable(fn) for fn in PLANNERS.values())
 
 

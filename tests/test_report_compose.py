@@ -19,7 +19,7 @@ from greedy_perspectives.runs import Task, reproduce_tasks
 from tests.report_support import swept
 
 EXPECTED_TABLES = {"coverage", "table1_scenarios", "table2_authors-code", "table2_paper", "claims", "deviations",
-                   "timing", "scaling"}
+                   "timing", "scaling", "limits", "limits_cost"}
 
 
 @pytest.fixture(scope="module")
@@ -335,5 +335,5 @@ def test_sections_come_in_order_after_the_header(tmp_path):
     assert re.findall(r"^## .*$", md, re.M) == [
         "## At a glance", "## Runs found", "## Table I: scenarios", "## Table II: per-robot view reward",
         "## The paper's claims", "## Why our numbers differ from the published ones", "## Notes on the results",
-        "## Timing", "## Figures"]
+        "## Who wins under equal limits", "## Timing", "## Figures"]
     assert "Figures not made (`--no-figures`)." in md

@@ -7,6 +7,7 @@ import json
 import pytest
 
 from greedy_perspectives.runs.inputs import InputError
+from greedy_perspectives.runs.limits import limits_tasks, study_tasks
 from greedy_perspectives.runs.tasks import PAPER_SCENARIOS, Task, load_name, make_tasks, pending, reproduce_tasks
 
 
@@ -48,6 +49,37 @@ def test_reproduce_tasks_narrowed_to_one_scenario_and_start():
     tasks = reproduce_tasks(["split"], [0], scaling=True)  # scaling needs large: none
     assert {t.scenario for t in tasks} == {"split"} and {t.start for t in tasks} == {0, None}
     assert {t.group for t in tasks} == {"main", "quirks", "round-robin"}
+
+
+def test_limits_tasks_and_their_stems():
+    tasks = limits_tasks(["split"], [0, 1])
+    assert [(t.group, t.planner, t.start, t.motion) for t in tasks] == [
+        ("limits", "formation-tracking", 0, "paper"), ("limits", "formation-tracking", 1, "paper"),
+        ("limits-fast", "sequential", 0, "fast"), ("limits-fast", "sequential", 1, "fast"),
+        ("limits-fast", "formation-tracking", 0, "fast"), ("limits-fast", "formation-tracking", 1, "fast")]
+    assert [t.stem("split") for t in tasks[2:4]] == ["split-sequential-0-motion-fast", "split-sequential-1-motion-fast"]
+    assert tasks[0].stem("split") == "split-formation-tracking-0"
+    assert len(limits_tasks()) == 5 * 10 * 3
+    # study limits alone: the main runs the table compares with, as reproduce names them
+    main = [t for t in study_tasks(["split"], [0]) if t.group == "main"]
+    assert [(t.planner, t.start, t.compat) for t in main] == [("sequential", 0, "paper"), ("formation", None, "paper")]
+    assert {t.stem("split") for t in main} <= {t.stem("split") for t in reproduce_tasks(["split"], [0])}
+
+
+def test_pending_checks_a_motion_variant_against_its_own_digest(tmp_path):
+    from greedy_perspectives.runs.record import scenario_digest
+    from greedy_perspectives.runs.variants import fast_motion
+    from greedy_perspectives.scenario import load
+
+    (tmp_path / "runs").mkdir()
+    task = limits_tasks(["split"], [0])[1]  # sequential, fast motion
+    (tmp_path / "runs" / "split-sequential-0-motion-fast.json").write_text(
+        json.dumps({"scenario_digest": scenario_digest(fast_motion(load("split")))}))
+    assert pending([task], tmp_path) == ([], ["split-sequential-0-motion-fast"])
+    (tmp_path / "runs" / "split-sequential-0-motion-fast.json").write_text(
+        json.dumps({"scenario_digest": scenario_digest(load("split"))}))  # the paper motion's digest: another scenario
+    with pytest.raises(InputError, match="another scenario"):
+        pending([task], tmp_path)
 
 
 def test_pending_skips_runs_whose_json_exists_unless_forced(tmp_path):

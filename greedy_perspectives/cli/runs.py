@@ -202,12 +202,14 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
               help="Start configurations: K, K-L, K,L,... or all.")
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
+@click.option("--no-limits", is_flag=True, help="Skip the 'under equal limits' runs (feasible formation, fast motion).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
-def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, user_dirs: tuple[str, ...],
-                  out: str, workers: int | None, force: bool, executor: str, address: str | None) -> None:
+def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, no_limits: bool,
+                  user_dirs: tuple[str, ...], out: str, workers: int | None, force: bool,
+                  executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
     if only and user_dirs:
@@ -228,7 +230,8 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
             report, path = reproduce_scenarios(user_dirs, starts, **common)
         else:
             names = [n for part in only for n in part.split(",")] if only else None
-            report, path = reproduce(names, starts, log_every=bar.log_every, started=started, **common)
+            report, path = reproduce(names, starts, log_every=bar.log_every, started=started, limits=not no_limits,
+                                     **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

@@ -1,20 +1,25 @@
-"""``study exact``: the optimality-gap study (:mod:`greedy_perspectives.runs.study_exact`).
+"""``study exact`` and ``study limits``: the studies beyond the paper's experiments.
 
-Prints one progress line per instance (stderr, not with ``-q``), then the ratio table; writes
-``study.json`` (every instance), ``table.md``, ``histogram.png`` and ``worst.png`` to ``--out``.
+``study exact`` (:mod:`greedy_perspectives.runs.study_exact`) prints one progress line per
+instance (stderr, not with ``-q``), then the ratio table; writes ``study.json`` (every instance),
+``table.md``, ``histogram.png`` and ``worst.png`` to ``--out``. ``study limits``
+(:mod:`greedy_perspectives.runs.limits`) sweeps the "under equal limits" runs into ``--out/runs``
+and writes ``--out/LIMITS.md``, the REPORT.md section alone.
 """
 
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
 from ..files import write_bytes_atomic
+from ..runs.api import limits_study_cli
 from ..runs.study_exact import exact_study
-from .common import Group, log
+from .common import Group, input_errors, log, options
 
 __all__ = ["study"]
 
@@ -59,3 +64,24 @@ def exact_cmd(instances: int, seed: int, out: str) -> None:
     if res.worst is not None:
         worst_instance(*res.worst, folder / "worst.png")
     click.echo(text, nl=False)
+
+
+@study.command("limits")
+@click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or repeated "
+              "(default: all five).")
+@click.option("--starts", "starts", default="all", show_default=True,
+              help="Start configurations: K, K-L, K,L,... or all.")
+@click.option("--out", type=click.Path(file_okay=False), default="results", show_default=True,
+              help="Results folder: runs/ (shared with reproduce: runs already there are not rerun) and LIMITS.md.")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes (default: CPU count).")
+@input_errors(only="--only", starts="--starts", out="--out")
+def limits_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | None) -> None:
+    """Who wins under equal limits: formation, feasible formation, sequential at paper and fast motion."""
+    o = options()
+    names = [n for part in only for n in part.split(",")] if only else None
+    report, path = limits_study_cli(out, names, starts, workers=workers, backend=o.gl, cache_dir=o.cache_dir)
+    click.echo(f"limits: {path}")
+    if not report.ok:
+        for stem, err in report.failed:
+            click.echo(f"failed: {stem}: {err}", err=True)
+        sys.exit(1)

@@ -5,13 +5,16 @@
 - :func:`~.sequential.plan_round_robin` — the authors' ``iterations`` option: after the first
   pass, re-plan each robot given all the others;
 - :func:`~.formation.plan_formation` — the formation baseline (paper section "Formation Planning");
+- :func:`~.tracking.plan_formation_tracking` — the feasible formation: the formation's slots tracked
+  under the motion model and the environment and inter-robot constraints;
 - :func:`~.exact.plan_exact` — the exact joint optimum of a small team (dynamic programming over the
   joint state; a size guard refuses large instances);
 - :func:`~.receding.plan_receding` — receding-horizon sequential planning on predicted actor
   motion (:mod:`.predictors`), scored on the true trajectories.
 
 ``plan(name, scenario, oracle, start)`` dispatches by name through the registry :data:`PLANNERS`
-(``sequential``, ``nocol``, ``round-robin``, ``formation``, ``exact``, ``receding``, in that order). ``compat`` names a
+(``sequential``, ``nocol``, ``round-robin``, ``formation``, ``exact``, ``receding``,
+``formation-tracking``, in that order). ``compat`` names a
 :class:`Compat` preset (:mod:`.compat`): ``"paper"`` (the default) implements the paper;
 ``"authors-code"`` reproduces the authors' code wherever it deviates from the paper
 (REFERENCE.md); ``"authors-stationary"``, ``"authors-camera"``, ``"authors-formation"``,
@@ -35,6 +38,7 @@ from .predictors import PREDICTORS, Predictor
 from .receding import plan_receding
 from .result import PlanResult, RobotPlan
 from .sequential import plan_round_robin, plan_sequential
+from .tracking import plan_formation_tracking
 
 __all__ = ["RobotPlan", "PlanResult", "Compat", "PLANNERS", "COMPAT_MODES", "COMPAT_PRESETS", "compat_flags",
            "averaging_of", "plan", "PlannerFn", "PREDICTORS", "Predictor", "plan_receding"]
@@ -71,6 +75,10 @@ def _receding(scenario: Scenario, oracle: DensityOracle, start: int, compat: str
     return plan_receding(scenario, oracle, start, compat=compat, **kw)
 
 
+def _formation_tracking(scenario: Scenario, oracle: DensityOracle, start: int, compat: str, **kw: Any) -> PlanResult:
+    return plan_formation_tracking(scenario, oracle, start, compat=compat, **kw)
+
+
 #: Planner names accepted by :func:`plan` and the CLI, each with its function.
 PLANNERS: dict[str, PlannerFn] = {
     "sequential": _sequential,  # paper Alg. 1 with inter-robot constraints
@@ -79,6 +87,7 @@ PLANNERS: dict[str, PlannerFn] = {
     "formation": _formation,
     "exact": _exact,  # the joint optimum, small instances only
     "receding": _receding,  # receding horizon on predicted actor motion (window, replan_every, predictor)
+    "formation-tracking": _formation_tracking,  # the formation's slots under the motion model and constraints
 }
 
 

@@ -35,6 +35,7 @@ from .claims import (
     claims_table,
 )
 from .data import MODE_TITLES, MODES, NOT_RUN, ReportData, load_report_data, load_scenarios, scaling_label
+from .limits import limits_cost_table, limits_section, limits_table
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
 from .rerender import Rerenderer, evaluate_rescored, evaluate_traj
@@ -324,9 +325,13 @@ def _figures(p: Parts) -> list[str]:
     return L + _animations(made)
 
 
+def _limits(p: Parts) -> list[str]:
+    return limits_section(p.data)
+
+
 #: The sections of REPORT.md after the header, in order.
 SECTIONS: tuple[Callable[[Parts], list[str]], ...] = (
-    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _timing, _figures)
+    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _limits, _timing, _figures)
 
 
 def compose(p: Parts) -> str:
@@ -347,7 +352,7 @@ def _tables(data: ReportData, scenarios: dict[str, Scenario], t2: dict[str, Tabl
     """Every table, in the order their LaTeX files are written."""
     return [coverage_table(data), table_i(scenarios), t2["authors-code"], t2["paper"], claims_table(cl),
             deviations_table(data, rescored), formation_quirks_table(data), formation_table(data),
-            timing_table(data), scaling_table(data)]
+            timing_table(data), scaling_table(data), limits_table(data), limits_cost_table(data)]
 
 
 def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: float | None = None,

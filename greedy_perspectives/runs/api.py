@@ -32,7 +32,7 @@ from .sweep import PROGRESS_EVERY_S, SweepReport, sweep
 from .tasks import PAPER_SCENARIOS, make_tasks, reproduce_tasks
 from .worker import run_plan
 
-__all__ = ["plan_runs", "sweep_scenarios", "reproduce", "Progress"]
+__all__ = ["plan_runs", "sweep_scenarios", "reproduce", "Progress", "limits_study_cli"]
 
 log = logging.getLogger("greedy_perspectives.runs")
 
@@ -66,6 +66,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     if animate and out is None:
         raise InputError("animate needs out (the animations are written there)", "animate")
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    if planner == "formation-tracking" and sc.formation is None:
+        raise InputError(f"scenario {sc.name!r} has no formation section (formation-tracking flies its slots)")
     if planner == "formation":
         if sc.formation is None:
             raise InputError(f"scenario {sc.name!r} has no formation section")
@@ -149,23 +151,40 @@ def _check_names(only: Sequence[str] | None) -> list[str] | None:
     return names
 
 
+def limits_study_cli(out: PathLike, only: Sequence[str] | None = None, starts: str | Sequence[int] = "all",
+                     workers: int | None = None, backend: str | None = None,
+                     cache_dir: PathLike | None = None) -> tuple[SweepReport, Path]:
+    """``study limits``: :func:`~.limits.limits_study` on ``only`` (some of the paper scenarios,
+    any case) x ``starts`` (as :func:`reproduce`); bad names or starts raise :class:`InputError`."""
+    from .limits import limits_study
+
+    names = _check_names(only)
+    ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
+    return limits_study(out, names, ks, workers=workers, backend=backend, cache_dir=cache_dir)
+
+
 def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "all", scaling: bool = True,
               figures: bool = True, out: PathLike = "results", workers: int | None = None, force: bool = False,
               executor: str = "local", address: str | None = None, backend: str | None = None,
               cache_dir: PathLike | None = None, progress: Progress | None = None,
               on_swept: Callable[[SweepReport], None] | None = None, log_every: float | None = PROGRESS_EVERY_S,
-              started: float | None = None) -> tuple[SweepReport, Path]:
+              started: float | None = None, limits: bool = True) -> tuple[SweepReport, Path]:
     """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
     :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
     ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
     (with ``figures``) ``figures/``. Returns the sweep's report and the path of REPORT.md.
     ``log_every``: seconds between the sweep's progress lines (:func:`~.sweep.sweep`); ``started``:
     the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
-    whole-command wall time."""
+    whole-command wall time. ``limits``: also the "under equal limits" runs
+    (:func:`~.limits.limits_tasks`), a REPORT.md section."""
     names = _check_names(only)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
     t0 = time.perf_counter()
     tasks = reproduce_tasks(names, ks, scaling=scaling)
+    if limits:
+        from .limits import limits_tasks
+
+        tasks += limits_tasks([n for n in PAPER_SCENARIOS if names is None or n in names], ks)
     report = sweep(tasks, out, workers=workers, force=force, executor=executor, backend=backend,
                    progress=progress, cache_dir=cache_dir, address=address, log_every=log_every)
     write_summary(out)

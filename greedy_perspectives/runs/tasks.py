@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from ..scenario import load
 from ..scenario.catalog import PAPER_SCENARIOS
 from .record import check_same_scenario, run_dir, run_stem, scenario_digest
+from .variants import motion_variant
 
 __all__ = ["Task", "make_tasks", "reproduce_tasks", "pending", "load_name", "PAPER_SCENARIOS"]
 
@@ -21,7 +22,9 @@ __all__ = ["Task", "make_tasks", "reproduce_tasks", "pending", "load_name", "PAP
 class Task:
     """One run of a sweep. ``robots``: plan with the scenario's first k robots only (the scaling
     experiment); ``fresh_cache``: plan with an empty in-memory oracle cache and no disk cache,
-    so the run's time includes all its rendering (as each of the paper's runs did)."""
+    so the run's time includes all its rendering (as each of the paper's runs did); ``motion``: a
+    motion variant of the scenario (:data:`~.variants.MOTION_VARIANTS`; ``paper``: as written; any
+    other adds ``-motion-<name>`` to the stem)."""
 
     scenario: str  # a shipped name or a path, as given
     planner: str
@@ -30,10 +33,12 @@ class Task:
     robots: int | None = None
     fresh_cache: bool = False
     group: str = "main"  # which part of an experiment the run belongs to (for reports)
+    motion: str = "paper"
 
     def stem(self, scenario_name: str) -> str:
         """The run's file stem, given the scenario's own name."""
-        return run_stem(scenario_name, self.planner, self.start, self.compat, self.robots)
+        s = run_stem(scenario_name, self.planner, self.start, self.compat, self.robots)
+        return s if self.motion == "paper" else f"{s}-motion-{self.motion}"
 
 
 def load_name(spec: str) -> str:
@@ -91,14 +96,14 @@ def pending(tasks: list[Task], out: str | os.PathLike[str], force: bool = False)
     """Tasks still to run (a run is done when its JSON exists) and the stems already done. A run
     file of another scenario with the same name raises :class:`~.inputs.InputError`
     (:func:`~.record.check_same_scenario`), with ``force`` too: it would be overwritten."""
-    names: dict[str, tuple[str, str]] = {}
+    names: dict[tuple[str, str], tuple[str, str]] = {}
     todo, done = [], []
     folder = run_dir(out)
     for t in tasks:
-        if t.scenario not in names:
-            sc = load(t.scenario)
-            names[t.scenario] = (sc.name, scenario_digest(sc))
-        name, digest = names[t.scenario]
+        if (t.scenario, t.motion) not in names:
+            sc = motion_variant(load(t.scenario), t.motion)
+            names[(t.scenario, t.motion)] = (sc.name, scenario_digest(sc))
+        name, digest = names[(t.scenario, t.motion)]
         stem = t.stem(name)
         if check_same_scenario(folder, stem, digest, t.scenario) and not force:
             done.append(stem)

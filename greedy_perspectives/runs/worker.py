@@ -22,6 +22,7 @@ from ..planners import PlanResult, compat_flags, plan
 from ..scenario import Scenario, load
 from .record import run_record, write_run
 from .tasks import Task
+from .variants import motion_variant
 
 if TYPE_CHECKING:
     from ..oracle import RewardOracle
@@ -79,6 +80,7 @@ class Worker:
             shared = self.oracle(task.scenario)
             if task.robots is not None:
                 sc = sc.with_robots(task.robots)
+            sc = motion_variant(sc, task.motion)  # the same world and cameras: the same oracle serves it
             if task.fresh_cache:
                 oracle = RewardOracle(sc, cache_dir=False, renderer=shared.renderer)
             else:
@@ -88,6 +90,7 @@ class Worker:
             record["group"] = task.group
             record["robots_requested"] = task.robots
             record["fresh_cache"] = task.fresh_cache
+            record["motion"] = task.motion
             write_run(out, record, result, stem=stem)
             return stem, None, time.perf_counter() - t0
         except Exception as exc:  # a failed run is reported and the sweep goes on
