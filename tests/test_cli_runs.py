@@ -87,7 +87,7 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     out = tmp_path / "rep"
     # --only: repeated and comma-separated, any case, duplicates once
     r = CliRunner().invoke(cli, [*cache, "reproduce", "--only", "Split", "--only", "split,SPLIT", "--starts", "0",
-                                 "--no-scaling", "--out", str(out), "--workers", "1"])
+                                 "--no-scaling", "--no-limits", "--no-exact", "--out", str(out), "--workers", "1"])
     assert r.exit_code == 0, r.output
     assert r.stdout.splitlines()[-1] == f"report: {out / 'REPORT.md'}"
     assert r.output.count("REPORT.md") == 1  # "report: ..." once, not also in the log

@@ -335,5 +335,5 @@ def test_sections_come_in_order_after_the_header(tmp_path):
     assert re.findall(r"^## .*$", md, re.M) == [
         "## At a glance", "## Runs found", "## Table I: scenarios", "## Table II: per-robot view reward",
         "## The paper's claims", "## Why our numbers differ from the published ones", "## Notes on the results",
-        "## Who wins under equal limits", "## Timing", "## Figures"]
+        "## Who wins under equal limits", "## The exact optimum beside the greedy planners", "## Timing", "## Figures"]
     assert "Figures not made (`--no-figures`)." in md

@@ -203,12 +203,13 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @click.option("--no-limits", is_flag=True, help="Skip the 'under equal limits' runs (feasible formation, fast motion).")
+@click.option("--no-exact", is_flag=True, help="Skip the exact-optimum study (100 small instances).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
 def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, no_limits: bool,
-                  user_dirs: tuple[str, ...], out: str, workers: int | None, force: bool,
+                  no_exact: bool, user_dirs: tuple[str, ...], out: str, workers: int | None, force: bool,
                   executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
@@ -231,7 +232,7 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
         else:
             names = [n for part in only for n in part.split(",")] if only else None
             report, path = reproduce(names, starts, log_every=bar.log_every, started=started, limits=not no_limits,
-                                     **common)
+                                     exact=not no_exact, **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

@@ -9,16 +9,13 @@ and writes ``--out/LIMITS.md``, the REPORT.md section alone.
 
 from __future__ import annotations
 
-import json
 import sys
-from pathlib import Path
 from typing import Any
 
 import click
 
-from ..files import write_bytes_atomic
 from ..runs.api import limits_study_cli
-from ..runs.study_exact import exact_study
+from ..runs.study_exact import table_markdown, write_exact_study
 from .common import Group, input_errors, log, options
 
 __all__ = ["study"]
@@ -29,14 +26,6 @@ def study() -> None:
     """Studies beyond the paper's experiments."""
 
 
-def table_markdown(rows: list[dict[str, Any]]) -> str:
-    """The ratio table: one row per comparison."""
-    lines = ["| planner | vs | instances | mean | min | optimal |", "| --- | --- | ---: | ---: | ---: | ---: |"]
-    lines += [f"| {r['planner']} | {r['reference']} | {r['instances']} | {r['mean']:.4f} | {r['min']:.4f} | "
-              f"{100 * r['optimal']:.0f}% |" for r in rows]
-    return "\n".join(lines) + "\n"
-
-
 @study.command("exact")
 @click.option("--instances", type=click.IntRange(min=1), default=100, show_default=True,
               help="Random small instances (8 x 8 map, 1-2 actors, 2 robots, horizon 4-6).")
@@ -45,25 +34,14 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
               help="Folder for study.json, table.md, histogram.png and worst.png.")
 def exact_cmd(instances: int, seed: int, out: str) -> None:
     """Sequential, round robin and nocol against the exact joint optimum (planner: exact)."""
-    from ..figures.study import ratio_histogram, worst_instance
 
     def progress(i: int, n: int, row: dict[str, Any]) -> None:
         o = row["objective"]
         log.info(f"instance {i + 1}/{n}: T={row['horizon']} actors={row['actors']} "
                  f"sequential/exact {o['sequential'] / o['exact']:.4f} joint states {row['joint_states']:,}")
 
-    res = exact_study(instances, seed, progress)
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    rows = res.summary()
-    write_bytes_atomic(folder / "study.json", json.dumps({"seed": seed, "summary": rows,
-                                                          "instances": res.instances}, indent=1).encode())
-    text = table_markdown(rows)
-    write_bytes_atomic(folder / "table.md", text.encode())
-    ratio_histogram(res, folder / "histogram.png")
-    if res.worst is not None:
-        worst_instance(*res.worst, folder / "worst.png")
-    click.echo(text, nl=False)
+    res = write_exact_study(out, instances, seed, progress, force=True)
+    click.echo(table_markdown(res["summary"]), nl=False)
 
 
 @study.command("limits")

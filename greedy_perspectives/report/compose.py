@@ -35,6 +35,7 @@ from .claims import (
     claims_table,
 )
 from .data import MODE_TITLES, MODES, NOT_RUN, ReportData, load_report_data, load_scenarios, scaling_label
+from .exact import exact_section
 from .limits import limits_cost_table, limits_section, limits_table
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
@@ -74,6 +75,7 @@ class Parts:
     gl: dict[str, Any] | None
     command: str
     command_seconds: float | None = None  # the whole command so far: sweep, report, tables, figures
+    out: Path | None = None  # the results folder (the exact study's files under out/exact)
     total_run_s: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -329,9 +331,13 @@ def _limits(p: Parts) -> list[str]:
     return limits_section(p.data)
 
 
+def _exact(p: Parts) -> list[str]:
+    return exact_section(p.out)
+
+
 #: The sections of REPORT.md after the header, in order.
 SECTIONS: tuple[Callable[[Parts], list[str]], ...] = (
-    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _limits, _timing, _figures)
+    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _limits, _exact, _timing, _figures)
 
 
 def compose(p: Parts) -> str:
@@ -384,7 +390,7 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
         rr.close()
     parts = Parts(data, scenarios, {t.key: t for t in tables}, {m: c for m, (_, c) in t2.items()}, cl, traj, made,
                   sweep_seconds, gl, command or _command(out, figures),
-                  None if started is None else time.perf_counter() - started)
+                  None if started is None else time.perf_counter() - started, out)
     path = out / "REPORT.md"
     write_text_atomic(path, compose(parts))
     return path

@@ -163,12 +163,25 @@ def limits_study_cli(out: PathLike, only: Sequence[str] | None = None, starts: s
     return limits_study(out, names, ks, workers=workers, backend=backend, cache_dir=cache_dir)
 
 
+def _exact_section(out: PathLike, say: Callable[[str], None]) -> None:
+    """The exact-optimum study of the report (:func:`~.study_exact.write_exact_study`, resumable)
+    into ``out/exact``, with a progress line every 10 instances."""
+    from .study_exact import REPORT_INSTANCES, write_exact_study
+
+    def progress(i: int, n: int, row: dict[str, Any]) -> None:
+        if (i + 1) % 10 == 0 or i + 1 == n:
+            say(f"exact study: {i + 1}/{n} instances")
+
+    res = write_exact_study(Path(out) / "exact", REPORT_INSTANCES, 0, progress)
+    say(f"exact study: {len(res['instances'])} instances, {res['seconds']:.1f} s")
+
+
 def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "all", scaling: bool = True,
               figures: bool = True, out: PathLike = "results", workers: int | None = None, force: bool = False,
               executor: str = "local", address: str | None = None, backend: str | None = None,
               cache_dir: PathLike | None = None, progress: Progress | None = None,
               on_swept: Callable[[SweepReport], None] | None = None, log_every: float | None = PROGRESS_EVERY_S,
-              started: float | None = None, limits: bool = True) -> tuple[SweepReport, Path]:
+              started: float | None = None, limits: bool = True, exact: bool = True) -> tuple[SweepReport, Path]:
     """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
     :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
     ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
@@ -176,7 +189,8 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     ``log_every``: seconds between the sweep's progress lines (:func:`~.sweep.sweep`); ``started``:
     the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
     whole-command wall time. ``limits``: also the "under equal limits" runs
-    (:func:`~.limits.limits_tasks`), a REPORT.md section."""
+    (:func:`~.limits.limits_tasks`); ``exact``: also the exact-optimum study
+    (:data:`~.study_exact.REPORT_INSTANCES` instances into ``out/exact``), each a REPORT.md section."""
     names = _check_names(only)
     ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
     t0 = time.perf_counter()
@@ -190,6 +204,8 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     write_summary(out)
     if on_swept is not None:
         on_swept(report)
+    if exact:
+        _exact_section(out, log.info)
     from ..report import write_report
 
     path = write_report(out, figures=figures, sweep_seconds=report.seconds, progress=log.info,

@@ -31,13 +31,16 @@ from .. import scenario as S
 from ..oracle import RewardOracle
 from ..planners import PlanResult, plan
 
-__all__ = ["random_instance", "exact_study", "StudyResult", "COMPARISONS", "OPTIMAL_TOL"]
+__all__ = ["random_instance", "exact_study", "StudyResult", "COMPARISONS", "OPTIMAL_TOL", "write_exact_study",
+           "table_markdown", "REPORT_INSTANCES"]
 
 #: (planner, its options, the exact run it is compared with) in table order.
 COMPARISONS = (("sequential", "exact"), ("round-robin", "exact"), ("nocol", "exact-nocol"))
 OPTIMAL_TOL = 1e-9  # a ratio >= 1 - OPTIMAL_TOL counts as optimal
 _CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.1}
 _N = 8  # map side, cells
+#: instances of the study ``reproduce`` runs for its REPORT.md section (the issue's ">= 100")
+REPORT_INSTANCES = 100
 
 
 def random_instance(seed: int, index: int, folder: str | Path) -> S.Scenario:
@@ -124,3 +127,50 @@ def exact_study(instances: int = 100, seed: int = 0,
             if progress is not None:
                 progress(i, instances, row)
     return out
+
+
+def table_markdown(rows: list[dict[str, Any]]) -> str:
+    """The ratio table: one row per comparison (:meth:`StudyResult.summary` rows)."""
+    lines = ["| planner | vs | instances | mean | min | optimal |", "| --- | --- | ---: | ---: | ---: | ---: |"]
+    lines += [f"| {r['planner']} | {r['reference']} | {r['instances']} | {r['mean']:.4f} | {r['min']:.4f} | "
+              f"{100 * r['optimal']:.0f}% |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+def write_exact_study(folder: str | Path, instances: int = REPORT_INSTANCES, seed: int = 0,
+                      progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+                      force: bool = False) -> dict[str, Any]:
+    """Run :func:`exact_study` and write ``study.json`` (seed, summary, every instance, seconds),
+    ``table.md``, ``histogram.png`` and ``worst.png`` into ``folder``; returns the JSON object.
+    Resumable: a ``study.json`` there of the same ``instances`` and ``seed`` is returned as it is
+    (unless ``force``)."""
+    import json
+    import time
+
+    from ..figures.study import ratio_histogram, worst_instance
+    from ..files import write_bytes_atomic
+
+    folder = Path(folder)
+    done = folder / "study.json"
+    if done.is_file() and not force:
+        try:
+            old = json.loads(done.read_text())
+            if old.get("seed") == seed and len(old.get("instances", ())) == instances:
+                return dict(old)
+        except (OSError, ValueError):
+            pass  # unreadable: run it again
+    t0 = time.perf_counter()
+    res = exact_study(instances, seed, progress)
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = res.summary()
+    write_bytes_atomic(folder / "table.md", table_markdown(rows).encode())
+    ratio_histogram(res, folder / "histogram.png")
+    worst = None
+    if res.worst is not None:
+        worst_instance(*res.worst, folder / "worst.png")
+        sc, seq, ex = res.worst
+        worst = {"scenario": sc.name, "sequential": seq.objective, "exact": ex.objective}
+    obj = {"seed": seed, "summary": rows, "worst": worst, "seconds": time.perf_counter() - t0,
+           "instances": res.instances}
+    write_bytes_atomic(done, json.dumps(obj, indent=1).encode())  # last: its presence means done
+    return obj
