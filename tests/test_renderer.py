@@ -747,18 +747,20 @@ def test_near_clip_from_inside_obstacles_equals_the_plain_full_frame_render(scen
 # ------------------------------------------------------------------------------------------------
 
 
-def _top_counts(make_renderer, cell_height: float | None, camera: Camera, pose) -> tuple[int, int]:
-    """The actor top's pixels (fast path, reference path) with a map cell ``[10, 11) x [10, 11)``
-    of ``cell_height`` (None: no cell) under the 1 x 1 x 2.5 m actor centred on (10, 10)."""
+def _top_counts(make_renderer, cell_height: float | None, camera: Camera, poses):
+    """The actor top's pixels (fast path, reference path) from ``poses`` (one pose: two ints; an
+    ``(n, 4)`` array: two ``(n,)`` arrays) with a map cell ``[10, 11) x [10, 11)`` of
+    ``cell_height`` (None: no cell) under the 1 x 1 x 2.5 m actor centred on (10, 10)."""
     hm = np.zeros((20, 20))
     if cell_height is not None:
         hm[10, 10] = cell_height
     geo = geometry(hm, [box_actor("a", [10.0, 10.0, 0.0])])
     top = [i for i, n in enumerate(geo.face_names) if n.startswith("a/top")]
+    p = np.asarray(poses, dtype=np.float64)
     with make_renderer(geo) as r:
-        fast = r.counts(camera, np.array([pose]), 0)[0]
-        ref = r.counts(camera, np.array([pose]), 0, reference=True)[0]
-    return int(fast[top].sum()), int(ref[top].sum())
+        fast = r.counts(camera, p.reshape(-1, 4), 0)[:, top].sum(axis=1)
+        ref = r.counts(camera, p.reshape(-1, 4), 0, reference=True)[:, top].sum(axis=1)
+    return (int(fast[0]), int(ref[0])) if p.ndim == 1 else (fast, ref)
 
 
 def test_actor_face_wins_a_depth_tie_against_a_coplanar_map_cell(make_renderer):
@@ -771,8 +773,14 @@ def test_actor_face_wins_a_depth_tie_against_a_coplanar_map_cell(make_renderer):
     assert _top_counts(make_renderer, 2.5, down, above) == (2500, 2500)
     # 1 cm taller, the cell is in front: it hides its quarter, 25 x 25 px, exactly
     assert _top_counts(make_renderer, 2.51, down, above) == (1875, 1875)
-    # an oblique paper camera (tilt 1.0 rad, 5 m up, 6.5 m away): the coplanar cell changes nothing either
+    # oblique paper cameras all around (tilt 1.0 rad, 3-8 m up, 3-12 m away, facing the actor): the
+    # coplanar cell changes nothing either (without the rule 188 of these 200 views lose pixels)
     paper_cam = Camera(focal=2500.0, width=4000, height=3000, tilt=1.0)
-    oblique = [12.0, 6.0, 5.0, 0.6]
+    rng = np.random.default_rng(3)
+    a, d = rng.uniform(0, 2 * np.pi, 200), rng.uniform(3, 12, 200)
+    x, y = 10 + d * np.sin(a), 10 - d * np.cos(a)
+    oblique = np.stack([x, y, rng.uniform(3, 8, 200), np.arctan2(x - 10, 10 - y) + rng.uniform(-0.3, 0.3, 200)], 1)
     free = _top_counts(make_renderer, None, paper_cam, oblique)
-    assert free[0] > 1000 and _top_counts(make_renderer, 2.5, paper_cam, oblique) == free
+    assert (free[0] > 0).sum() > 150
+    coplanar = _top_counts(make_renderer, 2.5, paper_cam, oblique)
+    assert np.array_equal(coplanar[0], free[0]) and np.array_equal(coplanar[1], free[1])

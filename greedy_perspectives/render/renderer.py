@@ -22,11 +22,10 @@ face and a map face are coplanar (Large: 2.5 m cells that 2.5 m actors overlap a
 their tops at one height), plain depth testing would give each pixel to whichever surface's
 interpolated depth rounds lower, so the counts would depend on triangle order and on which map
 cells a pass draws. Actor triangles are therefore drawn with the polygon offset
-:data:`ACTOR_DEPTH_OFFSET` (``glPolygonOffset(factor, units)``: ``factor`` times the triangle's
-depth slope plus ``units`` times the depth buffer's resolution, towards the eye), in both paths and
-in :meth:`Renderer.image`. The offset is a few depth-buffer steps: it moves the actor forward by
-far less than a millimetre at the paper's distances, so only ties (and rounding-level near-ties)
-change hands; a map face genuinely in front still hides the actor.
+:data:`ACTOR_DEPTH_OFFSET` (``glPolygonOffset(0, -8)``: 8 steps of the depth buffer's resolution
+towards the eye), in both paths and in :meth:`Renderer.image`. That moves the actor forward by far
+less than a millimetre at the paper's distances, so only ties (and rounding-level near-ties)
+change hands; a map face genuinely in front (1 cm is plenty) still hides the actor.
 """
 
 from __future__ import annotations
@@ -51,9 +50,10 @@ __all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCT
 REDUCTIONS = ("readback", "compute")
 
 #: ``glPolygonOffset(factor, units)`` of actor triangles: an actor face wins a depth tie (module
-#: doc). ``factor`` -1 covers the depth slope of an oblique face (the rounding of interpolated depth
-#: grows with it), ``units`` -2 two depth-buffer steps beyond it.
-ACTOR_DEPTH_OFFSET = (-1.0, -2.0)
+#: doc). A constant 8 depth-buffer steps (``units``), no slope term (``factor`` 0): a slope term
+#: grows without bound on faces seen edge-on and moved whole silhouettes (Split's formation by
+#: 0.05 %); 2 steps left 3 of 200 oblique coplanar views of tests/test_renderer.py unresolved, 8 none.
+ACTOR_DEPTH_OFFSET = (0.0, -8.0)
 
 #: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1; the one palette,
 #: :data:`.palette.ACTOR_RGB`); map shades are grey.
