@@ -12,6 +12,7 @@ def rec(group: str, planner: str, start, value: float, env: int = 0, pairs: int 
     return {"group": group, "scenario": "split", "planner": planner, "compat": "paper", "start": start,
             "per_robot_view_reward": value, "env_collisions": env, "inter_robot_collisions": pairs,
             "info": {} if lag is None else {"slot_lag_mean_m": lag}, "states_explored": list(states),
+            "robots": 3 if planner == "formation" else 2, "robots_counted": 2,
             "seconds": {"total": seconds}}
 
 
@@ -29,7 +30,7 @@ def test_column_stats_aggregate_the_runs_of_each_column():
     st = column_stats(split_data(), "split")
     assert list(st) == [k for k, *_ in COLUMNS]
     assert st["feasible"] == {"mean": 500.0, "std": 100.0, "n": 2, "env": 0, "pairs": 0, "lag": 7.0,
-                              "states": 200.0, "seconds": 1.0}
+                              "states": 200.0, "seconds": 1.0, "flown": 2, "counted": 2}
     assert st["formation"]["env"] == 3 and st["formation"]["pairs"] == 2 and st["formation"]["lag"] is None
     assert st["sequential-fast"]["states"] == 600.0 and st["sequential-fast"]["seconds"] == 9.0
     assert column_stats(split_data(), "large") == {k: {} for k, *_ in COLUMNS}
@@ -38,10 +39,19 @@ def test_column_stats_aggregate_the_runs_of_each_column():
 def test_verdict_when_the_formation_wins_only_by_leaving_the_limits():
     text = verdict("split", column_stats(split_data(formation=1700.0), "split"))
     assert text == ("**Split:** sequential planning with fast motion wins under equal limits (1600.0); the formation "
-                    "as the paper scores 6.2% more (1700.0) only by leaving the limits: 3 robot-steps in obstacles "
-                    "and 2 same-cell pairs; fast motion moves sequential planning by +14.3%, and the formation flown "
-                    "under the paper's motion ends -64.3% against sequential planning (its robots lag their slots "
-                    "by 7.0 m).")
+                    "as the paper scores 6.2% more (1700.0) only by leaving the limits: it ignores the motion model; "
+                    "3 robot-steps in obstacles and 2 same-cell pairs; it flies 3 robots for the 2 counted; fast "
+                    "motion moves sequential planning by +14.3%, and the formation flown under the paper's motion "
+                    "ends -64.3% against sequential planning (its robots lag their slots by 7.0 m).")
+
+
+def test_verdict_names_only_the_limits_the_formation_leaves():
+    data = split_data()
+    for r in data.runs:
+        if r["planner"] == "formation":
+            r.update(env_collisions=0, inter_robot_collisions=0, robots=2)
+    text = verdict("split", column_stats(ReportData(data.runs), "split"))
+    assert "only by leaving the limits: it ignores the motion model; fast motion" in text
 
 
 def test_verdict_when_a_feasible_plan_beats_the_formation_and_ties_go_to_column_order():

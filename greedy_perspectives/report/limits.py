@@ -40,9 +40,9 @@ def _runs(data: ReportData, s: str, group: str, planner: str) -> list[Record]:
 
 def column_stats(data: ReportData, s: str) -> dict[str, dict[str, Any]]:
     """Per column key of scenario ``s``: ``mean``, ``std``, ``n`` (runs), ``env``, ``pairs``
-    (collisions summed over the runs), ``lag`` (mean slot lag in m, feasible formation only),
-    ``states`` (mean states explored per robot) and ``seconds`` (mean planning time); ``{}``
-    for a column with no runs."""
+    (collisions summed over the runs), ``flown`` and ``counted`` (robots, first run), ``lag`` (mean
+    slot lag in m, feasible formation only), ``states`` (mean states explored per robot) and
+    ``seconds`` (mean planning time); ``{}`` for a column with no runs."""
     out: dict[str, dict[str, Any]] = {}
     for key, _label, group, planner in COLUMNS:
         rs = _runs(data, s, group, planner)
@@ -53,6 +53,7 @@ def column_stats(data: ReportData, s: str) -> dict[str, dict[str, Any]]:
         lags = [r["info"]["slot_lag_mean_m"] for r in rs if "slot_lag_mean_m" in r.get("info", {})]
         states = [sum(r["states_explored"]) / max(1, len(r["states_explored"])) for r in rs]
         out[key] = {"mean": m, "std": sd, "n": n, "env": sum(int(r["env_collisions"]) for r in rs),
+                    "flown": int(rs[0].get("robots", 0)), "counted": int(rs[0].get("robots_counted", 0)),
                     "pairs": sum(int(r["inter_robot_collisions"]) for r in rs),
                     "lag": sum(lags) / len(lags) if lags else None, "states": sum(states) / len(states),
                     "seconds": sum(float(r["seconds"].get("total", 0.0)) for r in rs) / len(rs)}
@@ -102,7 +103,8 @@ def verdict(s: str, st: dict[str, dict[str, Any]]) -> str:
 
     Rules: the winner is the best mean of the collision-free columns (every column but the
     formation as the paper; ties: column order). Then, when the formation as the paper beats that
-    winner, the sentence says by how much and how many collisions its plans ignore; otherwise by
+    winner, the sentence says by how much and which limits it leaves: always the motion model, the
+    collisions when it has any, the extra robots when it flies more than are counted; otherwise by
     how much the winner beats it. Then why: how far the fast motion moves sequential planning
     (``sequential-fast / sequential``) and whether the feasible formation, flown under the paper's
     motion, reaches sequential planning (with its mean slot lag).
@@ -118,8 +120,13 @@ def verdict(s: str, st: dict[str, dict[str, Any]]) -> str:
     if f:
         gap = f["mean"] / w["mean"] - 1
         if gap > 0:
+            why = ["it ignores the motion model"]
+            if f["env"] or f["pairs"]:
+                why.append(f"{f['env']} robot-steps in obstacles and {f['pairs']} same-cell pairs")
+            if f["flown"] > f["counted"]:
+                why.append(f"it flies {f['flown']} robots for the {f['counted']} counted")
             text += (f"; the formation as the paper scores {100 * gap:.1f}% more ({f['mean']:.1f}) only by leaving "
-                     f"the limits: {f['env']} robot-steps in obstacles and {f['pairs']} same-cell pairs")
+                     "the limits: " + "; ".join(why))
         else:
             text += f", {100 * -gap:.1f}% above even the formation as the paper ({f['mean']:.1f})"
     seq, fast = st.get("sequential") or {}, st.get("sequential-fast") or {}
