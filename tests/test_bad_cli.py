@@ -122,7 +122,7 @@ ROWS: list[tuple[str, list[str], int, str]] = [
                         "overwrite each other")),
     ("sweep unknown planner", ["sweep", "split", "--planner", "greedy"], 2,
      usage("'--planner'", "'greedy' is not one of 'sequential', 'nocol', 'round-robin', 'formation', 'exact', "
-                          "'receding'.")),
+                          "'receding', 'formation-tracking'.")),
     ("sweep unknown executor", ["sweep", "split", "--executor", "slurm"], 2,
      usage("'--executor'", "'slurm' is not one of 'local', 'ray'.")),
     ("sweep without scenarios", ["sweep"], 2, "Error: Missing argument 'SCENARIOS...'."),
@@ -132,7 +132,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
     ("plan unknown scenario", ["plan", "nosuch"], 2,
      NOSUCH),
     ("plan unknown planner", ["plan", "split", "--planner", "x"], 2,
-     usage("'--planner'", "'x' is not one of 'sequential', 'nocol', 'round-robin', 'formation', 'exact', 'receding'.")),
+     usage("'--planner'", "'x' is not one of 'sequential', 'nocol', 'round-robin', 'formation', 'exact', 'receding', "
+                          "'formation-tracking'.")),
     ("render --robot 9", ["render", "split", "--robot", "9"], 2, usage("--robot", "robot must be in 0..3")),
     ("render --t 99", ["render", "split", "--t", "99"], 2, usage("--t", "t must be in 0..14")),
     ("render --start 99", ["render", "split", "--start", "99"], 2, usage("--start", "start must be in 0..9")),

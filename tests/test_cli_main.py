@@ -35,7 +35,7 @@ def test_help_everywhere(args):
 
 
 def test_help_shows_the_registry_planners_and_the_default_port():
-    assert "[sequential|nocol|round-robin|formation|exact|receding]" in run("plan", "--help").output
+    assert "[sequential|nocol|round-robin|formation|exact|receding|formation-tracking]" in run("plan", "--help").output
     assert "[default: 8765; 0<=x<=65535]" in run("serve", "--help").output
 
 

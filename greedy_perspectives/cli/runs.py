@@ -55,7 +55,8 @@ def _mean_row(records: list[dict]) -> str:
 @click.argument("scenario_path", metavar="SCENARIO")
 @click.option("--planner", type=click.Choice(list(PLANNERS)), default="sequential", show_default=True,
               help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation, "
-                   "receding (receding horizon on predicted actor motion).")
+                   "receding (receding horizon on predicted actor motion), formation-tracking (the formation's "
+                   "slots flown under the motion model and the constraints).")
 @click.option("--start", "starts", default="0", show_default=True,
               help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
 @click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
