@@ -34,7 +34,8 @@ def exact_section(out: Path | None) -> list[str]:
     L = ["## The exact optimum beside the greedy planners", ""]
     obj = _load(out)
     if obj is None:
-        return L + [f"Exact study: {NOT_RUN} (`greedy-perspectives study exact`).", ""]
+        return L + [f"Exact study: {NOT_RUN} (`reproduce` without `--no-exact`, or `greedy-perspectives study exact "
+                    "--out <this folder>/exact`).", ""]
     n = len(obj.get("instances", ()))
     L += [f"{n} random small instances (seed {obj.get('seed')}: 8 × 8 maps with random obstacles, 1-2 actors, "
           "2 robots, horizons 4-6; `planner: exact` is the joint optimum by dynamic programming). Ratio = the "
