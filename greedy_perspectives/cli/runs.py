@@ -55,7 +55,8 @@ def _mean_row(records: list[dict]) -> str:
 @click.argument("scenario_path", metavar="SCENARIO")
 @click.option("--planner", type=click.Choice(list(PLANNERS)), default="sequential", show_default=True,
               help="sequential (paper Alg. 1), nocol (no inter-robot constraints), round-robin, formation, "
-                   "receding (receding horizon on predicted actor motion).")
+                   "receding (receding horizon on predicted actor motion), formation-tracking (the formation's "
+                   "slots flown under the motion model and the constraints).")
 @click.option("--start", "starts", default="0", show_default=True,
               help="Start configuration(s): K, K-L, K,L,... or all (the formation ignores starts).")
 @click.option("--compat", type=click.Choice(list(COMPAT_MODES)), default="paper", show_default=True,
@@ -211,13 +212,15 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
 @click.option("--no-altitude", is_flag=True, help="Skip the altitude study (sequential with altitudes 3/5/7 m "
                                                   "against fixed 5 m on the first 5 starts, into OUT/altitude; "
                                                   "all 10: study altitude).")
+@click.option("--no-limits", is_flag=True, help="Skip the 'under equal limits' runs (feasible formation, fast motion).")
+@click.option("--no-exact", is_flag=True, help="Skip the exact-optimum study (100 small instances).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
 def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, no_altitude: bool,
-                  user_dirs: tuple[str, ...], out: str, workers: int | None, force: bool, executor: str,
-                  address: str | None) -> None:
+                  no_limits: bool, no_exact: bool, user_dirs: tuple[str, ...], out: str, workers: int | None,
+                  force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
     if only and user_dirs:
@@ -239,7 +242,7 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
         else:
             names = [n for part in only for n in part.split(",")] if only else None
             report, path = reproduce(names, starts, log_every=bar.log_every, started=started,
-                                     altitude=not no_altitude, **common)
+                                     altitude=not no_altitude, limits=not no_limits, exact=not no_exact, **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

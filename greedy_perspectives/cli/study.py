@@ -1,7 +1,10 @@
-"""``study exact``: the optimality-gap study (:mod:`greedy_perspectives.runs.study_exact`).
+"""``study exact``, ``study limits`` and ``study altitude``: the studies beyond the paper's experiments.
 
-Prints one progress line per instance (stderr, not with ``-q``), then the ratio table; writes
-``study.json`` (every instance), ``table.md``, ``histogram.png`` and ``worst.png`` to ``--out``.
+``study exact`` (:mod:`greedy_perspectives.runs.study_exact`) prints one progress line per
+instance (stderr, not with ``-q``), then the ratio table; writes ``study.json`` (every instance),
+``table.md``, ``histogram.png`` and ``worst.png`` to ``--out``. ``study limits``
+(:mod:`greedy_perspectives.runs.limits`) sweeps the "under equal limits" runs into ``--out/runs``
+and writes ``--out/LIMITS.md``, the REPORT.md section alone.
 
 ``study altitude``: the altitude study (:mod:`greedy_perspectives.runs.study_altitude`), the
 section ``reproduce`` writes too; runs into ``OUT/altitude``, prints the section (Markdown).
@@ -9,15 +12,14 @@ section ``reproduce`` writes too; runs into ``OUT/altitude``, prints the section
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
+import sys
 from typing import Any
 
 import click
 
-from ..files import write_bytes_atomic
+from ..runs.api import limits_study_cli
 from ..runs.inputs import parse_starts
-from ..runs.study_exact import exact_study
+from ..runs.study_exact import table_markdown, write_exact_study
 from ..scenario import PAPER_SCENARIOS
 from .common import Group, input_errors, log, options
 
@@ -29,14 +31,6 @@ def study() -> None:
     """Studies beyond the paper's experiments."""
 
 
-def table_markdown(rows: list[dict[str, Any]]) -> str:
-    """The ratio table: one row per comparison."""
-    lines = ["| planner | vs | instances | mean | min | optimal |", "| --- | --- | ---: | ---: | ---: | ---: |"]
-    lines += [f"| {r['planner']} | {r['reference']} | {r['instances']} | {r['mean']:.4f} | {r['min']:.4f} | "
-              f"{100 * r['optimal']:.0f}% |" for r in rows]
-    return "\n".join(lines) + "\n"
-
-
 @study.command("exact")
 @click.option("--instances", type=click.IntRange(min=1), default=100, show_default=True,
               help="Random small instances (8 x 8 map, 1-2 actors, 2 robots, horizon 4-6).")
@@ -45,25 +39,35 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
               help="Folder for study.json, table.md, histogram.png and worst.png.")
 def exact_cmd(instances: int, seed: int, out: str) -> None:
     """Sequential, round robin and nocol against the exact joint optimum (planner: exact)."""
-    from ..figures.study import ratio_histogram, worst_instance
 
     def progress(i: int, n: int, row: dict[str, Any]) -> None:
         o = row["objective"]
         log.info(f"instance {i + 1}/{n}: T={row['horizon']} actors={row['actors']} "
                  f"sequential/exact {o['sequential'] / o['exact']:.4f} joint states {row['joint_states']:,}")
 
-    res = exact_study(instances, seed, progress)
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    rows = res.summary()
-    write_bytes_atomic(folder / "study.json", json.dumps({"seed": seed, "summary": rows,
-                                                          "instances": res.instances}, indent=1).encode())
-    text = table_markdown(rows)
-    write_bytes_atomic(folder / "table.md", text.encode())
-    ratio_histogram(res, folder / "histogram.png")
-    if res.worst is not None:
-        worst_instance(*res.worst, folder / "worst.png")
-    click.echo(text, nl=False)
+    res = write_exact_study(out, instances, seed, progress, force=True)
+    click.echo(table_markdown(res["summary"]), nl=False)
+
+
+@study.command("limits")
+@click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or repeated "
+              "(default: all five).")
+@click.option("--starts", "starts", default="all", show_default=True,
+              help="Start configurations: K, K-L, K,L,... or all.")
+@click.option("--out", type=click.Path(file_okay=False), default="results", show_default=True,
+              help="Results folder: runs/ (shared with reproduce: runs already there are not rerun) and LIMITS.md.")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes (default: CPU count).")
+@input_errors(only="--only", starts="--starts", out="--out")
+def limits_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | None) -> None:
+    """Who wins under equal limits: formation, feasible formation, sequential at paper and fast motion."""
+    o = options()
+    names = [n for part in only for n in part.split(",")] if only else None
+    report, path = limits_study_cli(out, names, starts, workers=workers, backend=o.gl, cache_dir=o.cache_dir)
+    click.echo(f"limits: {path}")
+    if not report.ok:
+        for stem, err in report.failed:
+            click.echo(f"failed: {stem}: {err}", err=True)
+        sys.exit(1)
 
 
 @study.command("altitude")

@@ -36,6 +36,8 @@ from .claims import (
     claims_table,
 )
 from .data import MODE_TITLES, MODES, NOT_RUN, ReportData, load_report_data, load_scenarios, scaling_label
+from .exact import exact_section
+from .limits import limits_cost_table, limits_section, limits_table
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
 from .rerender import Rerenderer, evaluate_rescored, evaluate_traj
@@ -75,6 +77,7 @@ class Parts:
     command: str
     command_seconds: float | None = None  # the whole command so far: sweep, report, tables, figures
     altitude: list[str] = field(default_factory=list)  # the altitude study's section (report/altitude.py)
+    out: Path | None = None  # the results folder (the exact study's files under out/exact)
     total_run_s: float = field(init=False)
 
     def __post_init__(self) -> None:
@@ -330,9 +333,18 @@ def _altitude(p: Parts) -> list[str]:
     return p.altitude
 
 
+def _limits(p: Parts) -> list[str]:
+    return limits_section(p.data)
+
+
+def _exact(p: Parts) -> list[str]:
+    return exact_section(p.out)
+
+
 #: The sections of REPORT.md after the header, in order.
 SECTIONS: tuple[Callable[[Parts], list[str]], ...] = (
-    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _timing, _figures, _altitude)
+    _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _limits, _exact, _altitude,
+    _timing, _figures)
 
 
 def compose(p: Parts) -> str:
@@ -353,7 +365,7 @@ def _tables(data: ReportData, scenarios: dict[str, Scenario], t2: dict[str, Tabl
     """Every table, in the order their LaTeX files are written."""
     return [coverage_table(data), table_i(scenarios), t2["authors-code"], t2["paper"], claims_table(cl),
             deviations_table(data, rescored), formation_quirks_table(data), formation_table(data),
-            timing_table(data), scaling_table(data)]
+            timing_table(data), scaling_table(data), limits_table(data), limits_cost_table(data)]
 
 
 def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: float | None = None,
@@ -386,7 +398,7 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
     altitude = altitude_section(out, figures)
     parts = Parts(data, scenarios, {t.key: t for t in tables}, {m: c for m, (_, c) in t2.items()}, cl, traj, made,
                   sweep_seconds, gl, command or _command(out, figures),
-                  None if started is None else time.perf_counter() - started, altitude)
+                  None if started is None else time.perf_counter() - started, altitude, out)
     path = out / "REPORT.md"
     write_text_atomic(path, compose(parts))
     return path
