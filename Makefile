@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test bench demo reproduce wheel docker docker-context docker-smoke mutation
+.PHONY: help install lint test bench demo reproduce readme wheel docker docker-context docker-smoke mutation
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -37,6 +37,9 @@ demo: $(STAMP) ## Split, start configuration 0: 12 runs (both modes, round robin
 
 reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)
 	$(BIN)/greedy-perspectives reproduce --out results
+
+readme: $(STAMP) ## README.md's results block from results/ (after make reproduce; --check: see docs/cli.md)
+	$(BIN)/greedy-perspectives report readme results --write README.md
 
 IMAGE  ?= greedy-perspectives
 EXTRAS ?= service

@@ -17,6 +17,7 @@ from .. import __version__
 from ..render.context import parse_backend
 from .bench import bench
 from .common import Group, Options, install_logging
+from .report import report
 from .runs import plan_cmd, reproduce_cmd, sweep_cmd
 from .scenario import scenario
 from .serve import serve_cmd
@@ -56,7 +57,7 @@ def cli(ctx: click.Context, gl: str | None, cache_dir: str | None, verbose: int,
 
 
 for _command in (scenario, doctor_cmd, render, plan_cmd, sweep_cmd, reproduce_cmd, serve_cmd, bench, study,
-                 view_cmd):
+                 view_cmd, report):
     cli.add_command(_command)
 
 

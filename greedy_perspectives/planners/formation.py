@@ -14,7 +14,9 @@ orientation 0. Its robots, which ignore collisions, may sit inside obstacles; th
 then shows what the near plane's window in the obstacle's faces lets through (``inside_views``),
 where ours says such a camera sees nothing. (Of the readings of REFERENCE.md tried, summing every
 face's density, rather than only the first actor's faces, together with that renderer behaviour
-comes closest to the published Formation column: within 0.6 % in all five scenarios.)
+comes closest to the published Formation column; the gap, with and without that renderer
+behaviour, is computed from the runs by :func:`greedy_perspectives.report.readme.effect_ranges`
+and quoted in README.md's generated results block.)
 
 Tie-break: the first maximum in lexicographic order of the orientation indices ``(o_0, o_1, ...)``
 (:func:`greedy_perspectives.rewards.best_joint`, which also says what happens beyond its exhaustive

@@ -9,6 +9,8 @@
   checklist, the systematic differences from the published numbers with each isolated effect
   measured, timing and scaling, and the figures;
 - ``<out>/tables/*.tex``: the same tables as LaTeX ``tabular`` environments;
+- ``<out>/README-block.md``: README.md's results block (:mod:`.readme`; ``greedy-perspectives report
+  readme`` puts it into README.md);
 - ``<out>/figures/*.png`` and ``*.gif`` (unless ``figures=False``).
 
 Every number is computed from the run files (and the scenario files), except the published ones,
@@ -57,6 +59,7 @@ from .data import (
 )
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
+from .readme import BLOCK_FILE, ReadmeError, readme_block, update_readme
 from .rerender import Rerenderer, rescore_own_cameras, split_views, view_fractions
 from .tables import (
                      FORMATION_TOL,
@@ -86,4 +89,5 @@ __all__ = ["write_report", "Table", "ReportData", "table_ii", "claims", "HEADER_
            "SECTIONS", "compose", "table_i", "table_ii_cells", "claims_table", "coverage_table", "deviations_table",
            "formation_quirks_table", "formation_table", "scaling_table", "timing_table", "load_report_data",
            "load_scenarios", "scaling_rows", "scaling_label", "first_start", "plan_inputs", "deviation_text",
-           "scaling_note", "make_figures", "Rerenderer", "split_views", "view_fractions", "rescore_own_cameras"]
+           "scaling_note", "make_figures", "Rerenderer", "split_views", "view_fractions", "rescore_own_cameras",
+           "BLOCK_FILE", "ReadmeError", "readme_block", "update_readme"]

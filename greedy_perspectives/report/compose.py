@@ -37,6 +37,7 @@ from .claims import (
 from .data import MODE_TITLES, MODES, NOT_RUN, ReportData, load_report_data, load_scenarios, scaling_label
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
+from .readme import BLOCK_FILE, readme_block
 from .rerender import Rerenderer, evaluate_rescored, evaluate_traj
 from .tables import (
     FORMATION_TOL,
@@ -127,14 +128,18 @@ def _command(out: Path, figures: bool) -> str:
     return f"greedy_perspectives.report.write_report({str(out)!r}, figures={figures})"
 
 
+def machine_text(gl: dict[str, Any] | None) -> str:
+    """This machine and, when known, the OpenGL renderer that re-rendered (REPORT.md's header)."""
+    return _machine() + (f"; OpenGL: {gl.get('renderer')} ({gl.get('backend')})" if gl else "")
+
+
 def _header(p: Parts) -> list[str]:
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     versions = sorted({str(r.get("version", "?")) for r in p.data.runs})
-    gl = p.gl
     return ["# Reproduction report: Greedy Perspectives (multi-drone view planning)", "",
             f"- **Produced by:** `{p.command}`",
             f"- **Date:** {now}",
-            f"- **Machine:** {_machine()}" + (f"; OpenGL: {gl.get('renderer')} ({gl.get('backend')})" if gl else ""),
+            f"- **Machine:** {machine_text(p.gl)}",
             f"- **Versions:** {_versions()}; run files written by version(s) {', '.join(versions) or NOT_RUN}",
             f"- **Wall time:** {p.wall}",
             "", HEADER_END, ""]
@@ -353,12 +358,13 @@ def _tables(data: ReportData, scenarios: dict[str, Scenario], t2: dict[str, Tabl
 def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: float | None = None,
                  progress: Callable[[str], None] | None = None, command: str | None = None,
                  backend: str | None = None, started: float | None = None) -> Path:
-    """Write ``<out>/REPORT.md``, ``<out>/tables/*.tex`` and (if ``figures``) ``<out>/figures/``
-    from the run files under ``<out>/runs``; returns the path of REPORT.md. ``sweep_seconds``: the
-    sweep's wall time for the header; ``command``: the command line it names (default: this
-    process's); ``progress``: called with a line per step; ``backend``: the GL backend of the
-    re-rendering (:class:`~.rerender.Rerenderer`; None: the renderer's default); ``started``: the
-    ``time.perf_counter()`` at which the command began, for the header's whole-command wall time."""
+    """Write ``<out>/REPORT.md``, ``<out>/README-block.md``, ``<out>/tables/*.tex`` and (if
+    ``figures``) ``<out>/figures/`` from the run files under ``<out>/runs``; returns the path of
+    REPORT.md. ``sweep_seconds``: the sweep's wall time for the header; ``command``: the command
+    line it names (default: this process's); ``progress``: called with a line per step;
+    ``backend``: the GL backend of the re-rendering (:class:`~.rerender.Rerenderer`; None: the
+    renderer's default); ``started``: the ``time.perf_counter()`` at which the command began, for
+    the header's whole-command wall time."""
     out = Path(out)
     say = progress or (lambda m: None)
     data = load_report_data(out)
@@ -382,4 +388,5 @@ def write_report(out: str | os.PathLike, figures: bool = True, sweep_seconds: fl
                   None if started is None else time.perf_counter() - started)
     path = out / "REPORT.md"
     write_text_atomic(path, compose(parts))
+    write_text_atomic(out / BLOCK_FILE, readme_block(parts, machine_text(gl)))
     return path
