@@ -3,8 +3,6 @@ synthetic run records with exact expected cells."""
 
 from __future__ import annotations
 
-import pytest
-
 from greedy_perspectives import paper
 from greedy_perspectives.report.data import NOT_RUN, ReportData
 from greedy_perspectives.report.tables import (
@@ -111,15 +109,13 @@ def test_formation_quirks_and_coverage_and_timing_rows():
     assert fq == ["Split", "50.0", NOT_RUN, ["55.0", "Δ +5.0 (+10.0%)"], ["40.0", "Δ -10.0 (-20.0%)"],
                   f"{P.formation:g} (×{40 / P.formation:.3f})"]
     cov = {r[0]: r for r in coverage_table(data).rows}
-    assert sorted(cov["Split"][1:3]) == ["0 / 0 / 1", "2 / 0 / 1"]
+    assert cov["Split"][1:3] == ["2 / 0 / 1", "0 / 0 / 1"]  # paper mode, then authors-code mode
     assert cov["Split"][3:] == [NOT_RUN, "1", NOT_RUN, NOT_RUN, "—"]
     assert cov["Large"][1:] == [NOT_RUN, NOT_RUN, NOT_RUN, NOT_RUN, NOT_RUN, "—", NOT_RUN]
     seq = [r for r in timing_table(data).rows if r[1] == "sequential" and r[3] == "main"][0]
     assert seq == ["Split", "sequential", "paper", "main", "2", "1.00 ± 0.00", "0.50", "0.30", "30", "75.0%"]
 
 
-@pytest.mark.xfail(strict=True, reason="known bug kept for now (the report must not change in the layout step): "
-                   "coverage_table fills its 'paper mode' column with the authors-code counts and vice versa")
 def test_coverage_mode_columns_match_their_headers():
     t = coverage_table(ReportData([record(start=0), record(start=1), record(compat="authors-code")]))
     row = {r[0]: r for r in t.rows}["Split"]

@@ -14,7 +14,7 @@ from typing import Any
 
 from .. import paper
 from ..scenario import Scenario
-from .data import MODES, NOT_RUN, ReportData, h1_per_robot, mean_std, pct, scaling_rows, starts_note
+from .data import MODE_TITLES, NOT_RUN, ReportData, h1_per_robot, mean_std, pct, scaling_rows, starts_note
 
 __all__ = ["Table", "Cell", "table_i", "table_ii", "table_ii_cells", "deviations_table", "formation_quirks_table",
            "formation_table", "timing_table", "scaling_table", "coverage_table", "OK", "MISS", "FORMATION_TOL", "tex"]
@@ -353,13 +353,17 @@ def scaling_table(data: ReportData) -> Table:
                   "Per-robot view reward", "Total view reward (mean R_v)"], rows)
 
 
+#: The mode columns of :func:`coverage_table`, in the order of its header.
+_COVERAGE_MODES = ("paper", "authors-code")
+
+
 def _coverage_row(data: ReportData, s: str) -> list[Any]:
     """One scenario's row of :func:`coverage_table`."""
     def n(group: str, planner: str, compat: str) -> int:
         return len(data.get(group, s, planner, compat))
 
     row = [s.capitalize()]
-    for mode in MODES:
+    for mode in _COVERAGE_MODES:
         a, b, c = n("main", "sequential", mode), n("main", "nocol", mode), n("main", "formation", mode)
         row.append(NOT_RUN if a + b + c == 0 else f"{a} / {b} / {c}")
     for q in ("authors-stationary", "authors-camera", "authors-start-cells"):
@@ -383,5 +387,5 @@ def coverage_table(data: ReportData) -> Table:
     rows = [_coverage_row(data, s) for s in paper.SCENARIOS]
     return Table("coverage", "Runs found per scenario (Sequential / Seq. w/o / Formation runs; quirk, round-robin "
                  "and scaling runs).",
-                 ["Test", "paper mode", "authors-code mode", "authors-stationary", "authors-camera",
+                 ["Test"] + [MODE_TITLES[m] for m in _COVERAGE_MODES] + ["authors-stationary", "authors-camera",
                   "authors-start-cells", "round robin", "scaling"], rows)
