@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from greedy_perspectives.camera import mvp_matrices, state_poses
+from greedy_perspectives.camera import state_poses
 from greedy_perspectives.geometry import SceneGeometry
 from greedy_perspectives.render import Renderer
 from greedy_perspectives.scenario import Actor, Box, Camera, Cylinder, World
@@ -401,11 +401,44 @@ def test_actor_behind_camera_or_outside_frustum_counts_nothing(make_renderer):
         assert not r.ids(cam, poses[0], 0).any()
 
 
+def _outside_frustum_by_hand(cam: Camera, poses: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """``(n,) bool``: the box of ``corners`` ``(8, 3)`` m lies outside the view frustum of each pose
+    ``(n, 4)`` (x, y, z, yaw), from the documented camera convention alone (camera.py's docstring,
+    REFERENCE.md), without the matrices under test: heading ``yaw`` looks along
+    ``(-sin yaw, cos yaw, 0)`` (0: +y), the optical axis is tilted ``tilt`` from straight down
+    towards it, the image's x axis is the robot's x axis ``(cos yaw, sin yaw, 0)``. The convex box is
+    outside when every corner is behind the near plane or outside one side plane."""
+    yaw = poses[:, 3]
+    ahead = np.stack([-np.sin(yaw), np.cos(yaw), np.zeros_like(yaw)], axis=1)
+    forward = math.sin(cam.tilt) * ahead + math.cos(cam.tilt) * np.array([0.0, 0.0, -1.0])
+    right = np.stack([np.cos(yaw), np.sin(yaw), np.zeros_like(yaw)], axis=1)
+    up = np.cross(right, forward)
+    d = corners[None, :, :] - poses[:, None, :3]  # (n, 8, 3)
+    depth, xc, yc = (np.einsum("nkj,nj->nk", d, a) for a in (forward, right, up))
+    tx, ty = cam.width / 2 / cam.focal, cam.height / 2 / cam.focal  # tangents of the half angles
+    return ((depth < cam.near).all(axis=1) | (xc > tx * depth).all(axis=1) | (xc < -tx * depth).all(axis=1)
+            | (yc > ty * depth).all(axis=1) | (yc < -ty * depth).all(axis=1))
+
+
+def test_the_hand_frustum_test_agrees_with_hand_picked_poses():
+    cam = Camera(2500.0, 4000, 3000, 1.4)
+    box = np.array([[x, y, z] for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (0.0, 2.0)])
+    poses = np.array([[0.0, -10.0, 3.0, 0.0],  # 10 m behind the box along -y, heading 0 (+y): sees it
+                      [0.0, 10.0, 3.0, 0.0],  # 10 m beyond it, looking away along +y
+                      [-10.0, 0.0, 3.0, -math.pi / 2],  # heading -pi/2 looks along +x: sees it
+                      [-10.0, 0.0, 3.0, math.pi / 2],  # looks along -x, away
+                      [0.0, -3.0, 3.0, 0.0]])  # box centre 34 deg below the horizon: within the 31 deg
+    # half angle (atan(1500 / 2500)) of the optical axis, 10 deg below the horizon
+    assert _outside_frustum_by_hand(cam, poses, box).tolist() == [False, True, False, True, False]
+    high = np.array([[0.0, -3.0, 30.0, 0.0]])  # 30 m up and 3 m away: below the frustum's lower plane
+    assert _outside_frustum_by_hand(cam, high, box).tolist() == [True]
+
+
 def test_random_poses_with_actor_outside_the_frustum_count_nothing(make_renderer):
-    # Classify random poses with the camera model: if every corner of the actor's box lies behind
-    # the near plane or outside one side plane of the frustum, the convex box is outside it.
+    # Random poses classified by hand geometry (_outside_frustum_by_hand, not the camera matrices):
+    # an actor box outside the frustum gets no pixel, on both paths, at four tilts.
     geo = geometry(np.zeros((30, 30)), [box_actor("a", [15.0, 15.0, 0.4])])
-    corners = np.concatenate([geo.actor_corners[0, 0], np.ones((8, 1))], axis=1)  # (8, 4)
+    corners = np.asarray(geo.actor_corners[0, 0], dtype=np.float64)  # (8, 3)
     rng = np.random.default_rng(3)
     n = 300
     ang = rng.uniform(0, 2 * math.pi, n)
@@ -416,13 +449,11 @@ def test_random_poses_with_actor_outside_the_frustum_count_nothing(make_renderer
     with make_renderer(geo) as r:
         for tilt in (0.0, 1.2, 1.4, math.pi / 2):
             cam = Camera(2500.0, 4000, 3000, tilt)
-            clip = np.einsum("nij,kj->nki", mvp_matrices(cam, poses), corners)  # (n, 8, 4)
-            x, y, z, w = np.moveaxis(clip, -1, 0)
-            outside = ((w < cam.near).all(axis=1) | (x > w).all(axis=1) | (x < -w).all(axis=1)
-                       | (y > w).all(axis=1) | (y < -w).all(axis=1))
+            outside = _outside_frustum_by_hand(cam, poses, corners)
             for c in (r.counts(cam, poses, 0), r.counts(cam, poses, 0, reference=True)):
-                assert not c[outside].any()
-            seen_total += int((r.counts(cam, poses, 0).sum(axis=1) > 0).sum())
+                assert not c[outside].any(), tilt
+            seen = r.counts(cam, poses, 0).sum(axis=1) > 0
+            seen_total += int(seen.sum())
             outside_total += int(outside.sum())
     assert outside_total >= 200 and seen_total >= 100  # both kinds are well represented
 

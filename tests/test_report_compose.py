@@ -16,7 +16,7 @@ from greedy_perspectives import paper
 from greedy_perspectives.report import HEADER_END, NOT_RUN, write_report
 from greedy_perspectives.report.claims import MIN_STARTS, TOO_FEW
 from greedy_perspectives.runs import Task, reproduce_tasks
-from tests.report_support import swept
+from tests.report_support import record, swept
 
 EXPECTED_TABLES = {"coverage", "table1_scenarios", "table2_authors-code", "table2_paper", "claims", "deviations",
                    "timing", "scaling"}
@@ -305,10 +305,44 @@ def test_scaling_table_and_claims_come_from_the_scaling_runs(results, tmp_path_f
         assert cells[1] == "2"
         assert cells[2] == f"{statistics.fmean(t):.2f} ± {statistics.pstdev(t):.2f}"
         assert cells[6] == f"{statistics.fmean(per):.1f} ± {statistics.pstdev(per):.1f}"
+    # the scaling claims are judged from these runs (their verdicts on real timings are not known in
+    # advance: test_scaling_claims_verdicts_in_report_md_on_constructed_runs fixes them both ways)
+    claims = section(md, "## The paper's claims")
+    t1 = statistics.fmean(r["seconds"]["total"] for r in runs(out, group="scaling") if r["robots"] == 1)
+    t3 = statistics.fmean(r["seconds"]["total"] for r in runs(out, group="scaling") if r["robots"] == 3)
+    ln = [x for x in claims.splitlines() if paper.CLAIMS["linear"] in x][0]
+    assert f"{t1:.2f} s (1) → {t3:.2f} s (3 robots)" in ln, ln
+    ln = [x for x in claims.splitlines() if paper.CLAIMS["slows"] in x][0]
+    assert f"first robot {t1:.2f} s" in ln, ln
+
+
+def _scaling_records(times: list[float], totals: list[float]) -> list[dict]:
+    """Scaling runs of Split with 1.. robots, two starts each, mean time ``times[k]`` (s) and mean
+    R_v ``totals[k]`` for ``k + 1`` robots (the two starts straddle the means by ±1 %)."""
+    out = []
+    for k, (t, tot) in enumerate(zip(times, totals)):
+        for start, f in ((0, 0.99), (1, 1.01)):
+            out.append(record("split", "sequential", "paper", start, group="scaling", per=tot * f / (k + 1),
+                              robots=k + 1, mean_view_reward=tot * f,
+                              seconds={"total": t * f, "render": 0.0, "build": 0.0, "solve": 0.0}))
+    return out
+
+
+@pytest.mark.parametrize("times, totals, verdict", [
+    # time 10 s + 2 s per further robot (linear, first robot 5x the increment); gains 50, 40, 30, 20
+    ([10.0, 12.0, 14.0, 16.0, 18.0], [100.0, 150.0, 190.0, 220.0, 240.0], "✅ holds"),
+    # time doubling per robot (R² 0.86; first robot 1 s vs mean increment 3.75 s); gains constant
+    ([1.0, 2.0, 4.0, 8.0, 16.0], [100.0, 150.0, 200.0, 250.0, 300.0], "❌ does not hold"),
+])
+def test_scaling_claims_verdicts_in_report_md_on_constructed_runs(tmp_path, times, totals, verdict):
+    (tmp_path / "runs").mkdir()
+    for i, r in enumerate(_scaling_records(times, totals)):
+        (tmp_path / "runs" / f"split-sequential-k{r['robots']:02d}-{i}.json").write_text(json.dumps(r))
+    md = write_report(tmp_path, figures=False).read_text()
     claims = section(md, "## The paper's claims")
     for key in ("diminishing", "linear", "slows"):
-        ln = [x for x in claims.splitlines() if paper.CLAIMS[key] in x][0]
-        assert re.match(r"\| (✅ holds|❌ does not hold) \|", ln), ln
+        ln = [x for x in claims.splitlines() if x.startswith("|") and paper.CLAIMS[key] in x]
+        assert len(ln) == 1 and ln[0].startswith(f"| {verdict} |"), (key, ln)
 
 
 @pytest.mark.slow
