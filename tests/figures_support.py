@@ -28,3 +28,24 @@ def plan_of(rec: dict[str, Any], sc: Any) -> tuple[list[np.ndarray], list[Any]]:
     poses = [np.asarray(t["poses"]) for t in rec["trajectories"]]
     cams = [replace(sc.robots[i].camera, tilt=t["tilt"]) for i, t in enumerate(rec["trajectories"])]
     return poses, cams
+
+
+def capture_figures(monkeypatch: Any, *modules: Any) -> list[Any]:
+    """The matplotlib figures the figure functions of ``modules`` save, in order, kept for their
+    artists' data (lines, images, collections) after the real ``save`` has written the PNG."""
+    figs: list[Any] = []
+    for m in modules:
+        def keep(fig: Any, path: Any, *args: Any, _real: Any = m.save, **kw: Any) -> Any:
+            figs.append(fig)
+            return _real(fig, path, *args, **kw)
+
+        monkeypatch.setattr(m, "save", keep)
+    return figs
+
+
+def marker_lines(ax: Any, marker: str, color: str | None = None) -> list[Any]:
+    """The non-empty lines of ``ax`` drawn with ``marker`` (and colour ``color``), in drawing order."""
+    from matplotlib.colors import same_color
+
+    return [ln for ln in ax.get_lines() if ln.get_marker() == marker and len(ln.get_xdata())
+            and (color is None or same_color(ln.get_color(), color))]

@@ -1,4 +1,5 @@
-"""figures.maps: bird's-eye maps are valid PNGs, and actors are drawn in the renderer's palette."""
+"""figures.maps: bird's-eye maps are valid PNGs, show the height map, the actors' and robots' paths
+they are given, and draw actors in the renderer's palette."""
 
 from __future__ import annotations
 
@@ -83,3 +84,25 @@ def test_actor_and_robot_markers_mean_the_same_in_every_map(split):
         assert ends == {tuple(a.trajectory[-1, :2]) for a in split.actors}, (got, "squares are actor ends only")
     for f in (fig_b, fig_t, fig_a):
         F.canvas.plt.close(f)
+
+
+def test_birdseye_shows_the_height_map_the_actors_and_every_robots_path(split):
+    result = _plan_result(split, "sequential", 0)
+    fig = F.birdseye(split, result)
+    ax = fig.axes[0]
+    (img,) = ax.get_images()
+    hm = split.world.height_map
+    assert np.array_equal(np.asarray(img.get_array()), hm.T)  # x to the right, y up (origin lower)
+    g = split.world.grid_size
+    assert img.get_extent() == [0, hm.shape[0] * g, 0, hm.shape[1] * g]
+    paths = {ln.get_label(): ln.get_xydata() for ln in ax.get_lines()}
+    for r in result.robots:
+        assert np.array_equal(paths[r.name], r.poses[:, :2]), r.name
+    for a in split.actors:
+        assert np.array_equal(paths[a.name], a.trajectory[:, :2]), a.name
+    # the heading arrow of the last step points along (-sin yaw, cos yaw)
+    arrow = np.asarray(ax.patches[-1].get_xy())  # the last robot's arrow, in metres
+    tip = arrow[np.argmax(arrow @ np.array([-np.sin(7.17), np.cos(7.17)]))]
+    last = result.robots[-1].poses[-1]
+    assert np.allclose(tip, last[:2] + 0.9 * np.array([-np.sin(7.17), np.cos(7.17)]), atol=1e-6)
+    F.canvas.plt.close(fig)

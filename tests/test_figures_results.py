@@ -1,4 +1,6 @@
-"""figures.results: the result plots write valid, sensibly sized PNG files from real run files."""
+"""figures.results: the result plots write valid, sensibly sized PNG files from real run files, and
+show the numbers they are given (each panel's artists read back: dots, reference markers, mean
+lines, bands, fits)."""
 
 from __future__ import annotations
 
@@ -11,7 +13,7 @@ import pytest
 from greedy_perspectives import figures as F
 from greedy_perspectives.report import ReportData, scaling_rows
 from greedy_perspectives.runs import Task, load_runs, make_tasks
-from tests.figures_support import check_png
+from tests.figures_support import capture_figures, check_png, marker_lines
 from tests.report_support import swept
 
 
@@ -92,3 +94,73 @@ def test_a_line_identical_to_another_is_told_apart_by_its_marker_and_its_legend_
     assert lines["Seq. w/o inter-robot"].get_marker() != lines[seq].get_marker()
     assert "Formation" in lines  # not identical: no note
     F.canvas.plt.close(fig)
+
+
+def _texts(ax) -> list[str]:
+    return [t.get_text() for t in ax.texts]
+
+
+def test_normalised_boxplots_show_each_value_in_its_scenario_slot_and_the_papers_ratio(monkeypatch, tmp_path):
+    from greedy_perspectives.figures import results as R
+
+    figs = capture_figures(monkeypatch, R)
+    values = {"paper": {"split": {"nocol": [0.81, 0.85, 0.9], "sequential": [0.8, 0.84]},
+                        "merge": {"sequential": [1.1]}}, "authors-code": {}}
+    check_png(F.normalised_boxplots(values, tmp_path / "n.png", ["split", "large", "merge"],
+                                    reference={"split": {"sequential": 0.98}}))
+    paper_ax, authors_ax = figs[0].axes
+    colour = {p: F.PLANNER_STYLE[p][0] for p in ("nocol", "sequential")}
+    # two planners share a slot of width 0.8: nocol at -0.2, sequential at +0.2; starts jittered by +-0.25 x 0.4
+    (noc,) = marker_lines(paper_ax, "o", colour["nocol"])
+    assert noc.get_ydata().tolist() == [0.81, 0.85, 0.9]
+    assert np.allclose(noc.get_xdata(), -0.2 + np.array([-0.1, 0.0, 0.1]))
+    seq = marker_lines(paper_ax, "o", colour["sequential"])
+    assert [ln.get_ydata().tolist() for ln in seq] == [[0.8, 0.84], [1.1]]
+    assert np.allclose(seq[0].get_xdata(), [0.1, 0.3]) and np.allclose(seq[1].get_xdata(), [2.2])
+    (ref,) = marker_lines(paper_ax, "D")
+    assert ref.get_ydata().tolist() == [0.98] and np.allclose(ref.get_xdata(), [0.2])
+    assert len(paper_ax.patches) == 1  # a box only for the 3 nocol starts of Split
+    assert "not run" in _texts(paper_ax)  # Large (no runs) says so
+    assert not marker_lines(authors_ax, "o") and "not run" in _texts(authors_ax)
+    lo, hi = paper_ax.get_ylim()
+    assert lo < 0.8 and hi > 1.1
+
+
+def test_reward_over_time_draws_the_mean_over_starts_and_a_one_std_band(monkeypatch, tmp_path):
+    from greedy_perspectives.figures import results as R
+
+    figs = capture_figures(monkeypatch, R)
+    seq = np.array([[1.0, 2.0, 3.0], [3.0, 4.0, 7.0]])
+    check_png(F.reward_over_time({"split": {"sequential": seq, "formation": np.array([[2.0, 2.0, 2.0]])}},
+                                 tmp_path / "r.png", ["split", "merge"]))
+    split_ax, merge_ax = figs[0].axes[:2]
+    lines = {ln.get_label(): ln for ln in split_ax.get_lines()}
+    assert lines["Sequential (n=2)"].get_ydata().tolist() == [2.0, 3.0, 5.0]
+    assert lines["Sequential (n=2)"].get_xdata().tolist() == [0, 1, 2]
+    assert lines["Formation"].get_ydata().tolist() == [2.0, 2.0, 2.0]
+    (band,) = split_ax.collections  # fill_between: mean +- population std, only for n > 1
+    v = band.get_paths()[0].vertices
+    for t, (lo, hi) in enumerate([(1.0, 3.0), (2.0, 4.0), (3.0, 7.0)]):
+        at = v[np.isclose(v[:, 0], t), 1]
+        assert np.isclose(at.min(), lo) and np.isclose(at.max(), hi), (t, at)
+    assert "not run" in _texts(merge_ax) and not merge_ax.get_lines()
+
+
+def test_scaling_figure_plots_time_fit_views_and_both_rewards_per_team_size(monkeypatch, tmp_path):
+    from greedy_perspectives.figures import results as R
+
+    figs = capture_figures(monkeypatch, R)
+    rows = [{"robots": k, "time_mean": t, "time_std": 0.1, "render_mean": t / 2, "solve_mean": 0.1,
+             "views_mean": v, "total_mean": tot, "total_std": 1.0, "per_mean": tot / k, "per_std": 0.5}
+            for k, t, v, tot in ((1, 10.0, 2000.0, 100.0), (2, 11.0, 2500.0, 180.0), (3, 13.0, 2800.0, 240.0))]
+    check_png(F.scaling_figure(rows, tmp_path / "s.png"))
+    a1, a2, a4, a3 = figs[0].axes  # time, reward, then the twins: views (of a1), per robot (of a2)
+    by = {ln.get_label(): ln for ln in a1.get_lines() if not ln.get_label().startswith("_")}
+    k = [1, 2, 3]
+    assert a1.get_lines()[0].get_ydata().tolist() == [10.0, 11.0, 13.0]  # the errorbar's data line
+    assert by["of which rendering"].get_ydata().tolist() == [5.0, 5.5, 6.5]
+    assert np.allclose(by["linear fit"].get_ydata(), np.polyval(np.polyfit(k, [10.0, 11.0, 13.0], 1), k))
+    assert a4.get_lines()[0].get_ydata().tolist() == [2.0, 2.5, 2.8]  # thousands of views
+    assert a2.get_lines()[0].get_ydata().tolist() == [100.0, 180.0, 240.0]
+    assert a3.get_lines()[0].get_ydata().tolist() == [100.0, 90.0, 80.0]
+    assert all(ln.get_xdata().tolist() == k for ln in (a2.get_lines()[0], a3.get_lines()[0]))

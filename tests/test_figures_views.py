@@ -8,7 +8,7 @@ from PIL import Image
 
 from greedy_perspectives import figures as F
 from greedy_perspectives.oracle import RewardOracle
-from tests.figures_support import check_png, plan_of
+from tests.figures_support import capture_figures, check_png, marker_lines, plan_of
 from tests.report_support import split_sequential_0
 
 pytestmark = [pytest.mark.slow, pytest.mark.gl]
@@ -66,3 +66,29 @@ def test_the_animation_frame_has_a_legend_robot_names_and_the_step_number(split)
     assert labels[:len(split.actors) + len(names)] == [a.name for a in split.actors] + names
     assert {"actor start", "actor end", "robot now", "camera field of view"} <= set(labels)
     F.canvas.plt.close(fig)
+
+
+def test_trajectory_views_shows_each_robots_own_view_at_each_time_and_marks_where_it_is(
+        split_run, split, oracle, tmp_path, monkeypatch):
+    import numpy as np
+
+    from greedy_perspectives.figures import views as V
+
+    figs = capture_figures(monkeypatch, V)
+    poses, cams = plan_of(split_run, split)
+    times, n = (2, 9), len(poses)
+    F.trajectory_views(split, poses, cams, oracle, tmp_path / "t.png", times=times, size=(120, 90))
+    plan_ax, cells = figs[0].axes[0], figs[0].axes[1:]
+    assert len(cells) == n * len(times)
+    shown = {}
+    for j, t in enumerate(times):  # one column per time, one row per robot (cells added column by column)
+        for i in range(n):
+            a = cells[j * n + i]
+            assert a.get_title() == (f"t = {t}" if i == 0 else "")
+            shown[(i, t)] = np.asarray(a.get_images()[0].get_array())
+            assert np.array_equal(shown[(i, t)], oracle.image(cams[i], poses[i][t], t, (120, 90))), (i, t)
+    assert len({v.tobytes() for v in shown.values()}) == len(shown)  # every view differs: nothing repeated
+    for j, t in enumerate(times):
+        marks = marker_lines(plan_ax, V._MARKS[j])
+        robots = {tuple(ln.get_xydata()[0]) for ln in marks[:n]}
+        assert robots == {tuple(np.asarray(p)[t, :2]) for p in poses}, t

@@ -1,15 +1,18 @@
-"""report.plots: which figures the report makes from which runs, and that a failing or empty
-figure never loses the report."""
+"""report.plots: which figures the report makes from which runs, what their panels show (the run
+files' numbers, read back from the figures' artists), and that a failing or empty figure never
+loses the report."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 from PIL import Image
 
 from greedy_perspectives.report.data import NOT_RUN, ReportData
 from greedy_perspectives.report.plots import make_figures
 from greedy_perspectives.report.rerender import Rerenderer
+from tests.figures_support import capture_figures, marker_lines
 from tests.report_support import record
 
 PLOTS = {"results_normalised", "reward_over_time_authors-code", "reward_over_time_paper", "scaling"}
@@ -50,3 +53,34 @@ def test_a_failing_figure_is_reported_and_the_others_are_still_made(tmp_path, sp
     made, _, _ = _make(tmp_path, [broken], {"split": split}, {"split_trajectory", "reward_over_time_paper"})
     assert made["split_trajectory"] == "failed: KeyError: 'trajectories'"
     assert made["reward_over_time_paper"] == "figures/reward_over_time_paper.png"
+
+
+def test_result_plots_show_the_run_files_numbers(tmp_path, split, monkeypatch):
+    from greedy_perspectives import figures as F
+    from greedy_perspectives import paper
+    from greedy_perspectives.figures import results as R
+
+    figs = capture_figures(monkeypatch, R)
+    vr = {("sequential", 0): [190.0, 200.0], ("sequential", 1): [194.0, 212.0], ("nocol", 0): [180.0, 190.0]}
+    runs = [record(planner="formation", start=None, per=50.0, view_reward=[200.0, 200.0])]
+    runs += [record(planner=p, start=k, per=40.0 + k + (p == "nocol"), view_reward=v) for (p, k), v in vr.items()]
+    runs += [record(planner="formation", start=None, per=60.0, compat="authors-code"),
+             record(start=0, per=45.0, compat="authors-code")]
+    made, _, _ = _make(tmp_path, runs, {"split": split}, {"results_normalised", "reward_over_time_paper"})
+    assert made["results_normalised"] != NOT_RUN and made["reward_over_time_paper"] != NOT_RUN
+    box, over_time = figs
+    authors_panel, paper_panel = box.axes  # authors-code mode first (report.MODES), then paper mode
+    assert paper_panel.get_title().startswith("paper mode")
+    assert [ln.get_ydata().tolist() for ln in marker_lines(authors_panel, "o")] == [[45.0 / 60.0]]
+    seq = marker_lines(paper_panel, "o", F.PLANNER_STYLE["sequential"][0])
+    assert [ln.get_ydata().tolist() for ln in seq] == [[40.0 / 50.0, 41.0 / 50.0]]  # per-start / formation's
+    (noc,) = marker_lines(paper_panel, "o", F.PLANNER_STYLE["nocol"][0])
+    assert noc.get_ydata().tolist() == [41.0 / 50.0]
+    P = paper.TABLE_II["split"]
+    (ref,) = [ln for ln in marker_lines(paper_panel, "D") if np.isclose(ln.get_xdata()[0], 0.2)]
+    assert np.isclose(ref.get_ydata()[0], P.seq_mean / P.formation)  # the published ratio, at Sequential's slot
+    lines = {ln.get_label(): ln for ln in over_time.axes[0].get_lines()}
+    assert over_time.axes[0].get_title() == "Split"
+    assert lines["Sequential (n=2)"].get_ydata().tolist() == [192.0, 206.0]  # mean R_v(t) over the two starts
+    assert lines["Seq. w/o inter-robot"].get_ydata().tolist() == [180.0, 190.0]
+    assert lines["Formation"].get_ydata().tolist() == [200.0, 200.0]
