@@ -25,9 +25,12 @@ lint: $(STAMP) ## ruff (style, imports, bugbear) and mypy (types), as configured
 test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
 	$(BIN)/python -m pytest
 
-mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards with their fast tests
+MUTANTS ?= "greedy_perspectives.camera*" "greedy_perspectives.rewards*" "greedy_perspectives.mdp*" \
+	"greedy_perspectives.metrics*" "greedy_perspectives.oracle.core*camera_key*" "greedy_perspectives.oracle.core*code_digest*"
+
+mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards and the cache key with their fast tests (MUTANTS= narrows)
 	$(BIN)/python -m pip install -q mutmut
-	$(BIN)/mutmut run --max-children 2; $(BIN)/mutmut results
+	$(BIN)/mutmut run --max-children 2 $(MUTANTS); $(BIN)/mutmut results
 
 bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json

@@ -69,7 +69,8 @@ def test_collision_rate_counts_distinct_robots_and_pairs_count_per_step(sc):
 
 def test_missing_timings_and_cache_read_as_zero_and_bad_averaging_is_rejected(sc):
     m = evaluate(made_up(sc, [[(0, 0)]], [2.0]), sc)
-    assert (m.render_seconds, m.total_seconds, m.cache_hits, m.cache_misses) == (0.0, 0.0, 0, 0)
+    assert (m.render_seconds, m.build_seconds, m.solve_seconds, m.total_seconds) == (0.0, 0.0, 0.0, 0.0)
+    assert (m.cache_hits, m.cache_misses) == (0, 0)
     with pytest.raises(ValueError, match="averaging must be 'paper' or 'authors-code'"):
         evaluate(made_up(sc, [[(0, 0)]], [2.0]), sc, averaging="mean")
 
@@ -120,3 +121,15 @@ def test_metrics_per_robot_divides_by_the_scenario_robots_and_authors_averaging_
     a = evaluate(seq, sc, averaging="authors-code")
     assert a.per_robot_view_reward == pytest.approx(seq.view_reward.sum() / (sc.horizon + 1) / sc.n_robots)
     assert m.collision_rate >= 0 and evaluate(seq, sc).env_collisions == 0
+
+
+def test_cells_divide_positions_by_the_grid_size_and_blocked_cells_on_the_maps_edges_count(sc):
+    # found by mutation testing (make mutation): a 2 m grid, and blocked cells in the first and last
+    # rows and columns of the 6 x 6 map
+    hm = np.zeros((6, 6))
+    hm[0, 3] = hm[3, 0] = hm[5, 2] = hm[1, 5] = 6.0  # x = 0, y = 0, x = nx - 1, y = ny - 1
+    edges = replace(sc, world=replace(sc.world, height_map=hm, grid_size=2.0))
+    res = made_up(sc, [[(0, 3), (3, 0)], [(5, 2), (1, 5)], [(0, 6), (6, 0)]], [1.0, 1.0, 1.0])
+    metres = replace(res, robots=tuple(replace(r, poses=r.poses * [2.0, 2.0, 1.0, 1.0]) for r in res.robots))
+    assert cells_of(metres, edges).tolist() == [[[0, 3], [3, 0]], [[5, 2], [1, 5]], [[0, 6], [6, 0]]]
+    assert collisions(metres, edges) == (4, 0, 0)  # (0, 6) and (6, 0) are off the map, not collisions
