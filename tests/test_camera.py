@@ -188,3 +188,11 @@ def test_heading_k_turns_the_view_counter_clockwise_by_2_pi_k_over_8(heading, ah
                              pytest.approx(10.0, abs=1e-9))
     x, _, _ = _pixel(cam, pose, (eye + [10 * ahead[0] + right[0], 10 * ahead[1] + right[1], 0.0]).tolist())
     assert x == pytest.approx(2250.0, abs=1e-6)  # 1 m to the right, 10 m away: +250 px
+
+
+def test_a_single_yaw_or_pose_gives_a_stack_of_one_matrix():
+    # found by mutation testing (make mutation): a scalar yaw must become one rotation, not a 0-d array
+    one = camera_rotation(0.3, 1.4)
+    assert one.shape == (1, 3, 3) and np.array_equal(one, camera_rotation(np.array([0.3]), 1.4))
+    v = view_matrices(np.array([1.0, 2.0, 5.0, 0.3]), 1.4)
+    assert v.shape == (1, 4, 4) and np.array_equal(v, view_matrices(np.array([[1.0, 2.0, 5.0, 0.3]]), 1.4))
