@@ -461,3 +461,13 @@ def test_split_state_count_equals_brute_force_bfs_and_solves_quickly():
     achieved = objective([tuple(s) for s in sol.trajectory.tolist()], [tuple(a) for a in sol.actions.tolist()],
                          reward, sc.planner.stationary_reward, "paper")
     assert achieved == pytest.approx(sol.value, rel=1e-12)
+
+
+def test_states_outside_the_horizon_and_an_unknown_stationary_rule_are_rejected_by_name():
+    # found by mutation testing (make mutation): t = H is out of range, and the messages name the fix
+    space = mdp.build(make_world(horizon=4, blocked=BLOCKED_6x6), make_motion(8), (1, 1, 0))
+    for t in (-1, 4):
+        with pytest.raises(ValueError, match=rf"^time step {t} out of range 0\.\.3$"):
+            space.states(t)
+    with pytest.raises(ValueError, match=r"^unknown stationary_rule 'dx'; expected one of paper, authors$"):
+        mdp.solve(space, np.zeros((4,) + space.reachable.shape[1:]), stationary_rule="dx")

@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as hs
 from hypothesis.extra import numpy as hnp
 
+from greedy_perspectives import rewards
 from greedy_perspectives.rewards import (
     AVERAGING_MODES,
     best_joint,
@@ -195,3 +196,23 @@ def test_coordinate_ascent_sweeps_again_until_no_group_moves():
     D = np.array([[[4.0, 0.0], [0.0, 3.0]], [[0.0, 0.0], [5.0, 0.0]]])
     assert best_joint(D, limit=1) == ((1, 1), math.sqrt(5.0) + math.sqrt(3.0)) == best_joint(D)
     assert best_joint(np.zeros((2, 3, 2)), limit=1) == ((0, 0), 0.0)  # nothing moves: it stops at once
+
+
+def test_view_reward_of_one_step_is_a_python_float_and_gains_sum_over_the_last_axis():
+    # found by mutation testing (make mutation)
+    r = rewards.view_reward([[1.0, 4.0], [3.0, 5.0]])  # faces: sqrt(4) + sqrt(9)
+    assert type(r) is float and r == 5.0
+    d = np.array([[[0.0, 9.0], [16.0, 0.0]]])  # (1, 2 views, 2 faces), prior 0: (1, 2) gains 3 and 4
+    assert rewards.marginal_gain(d, np.zeros(2)).tolist() == [[3.0, 4.0]]
+
+
+def test_best_joint_searches_exhaustively_up_to_exactly_its_limit():
+    # Two groups whose option 1 views face 0 (1 px/m^2) and option 0 face 1 (0.25), and a third group
+    # that sees nothing: (0, 1, .) and (1, 0, .) tie at sqrt(1) + sqrt(0.25) = 1.5, the best. The
+    # exhaustive search keeps the lexicographically first, (0, 1, 0); coordinate ascent from zeros
+    # moves group 0 first and stops at (1, 0, 0). O ** A = 8 joint choices.
+    D = np.zeros((3, 2, 2))
+    D[:2, 0, 1] = 0.25
+    D[:2, 1, 0] = 1.0
+    assert rewards.best_joint(D, limit=8) == ((0, 1, 0), 1.5)  # exactly at the limit: exhaustive
+    assert rewards.best_joint(D, limit=7) == ((1, 0, 0), 1.5)  # past it (O * A = 6 would not be)
