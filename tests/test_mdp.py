@@ -471,3 +471,22 @@ def test_states_outside_the_horizon_and_an_unknown_stationary_rule_are_rejected_
             space.states(t)
     with pytest.raises(ValueError, match=r"^unknown stationary_rule 'dx'; expected one of paper, authors$"):
         mdp.solve(space, np.zeros((4,) + space.reachable.shape[1:]), stationary_rule="dx")
+
+
+def test_a_non_square_map_with_a_reserved_start_off_the_diagonal_matches_brute_force():
+    # found by mutation testing (make mutation): 6 x 6 maps and starts (1, 1), (2, 2) hid an x/y
+    # swap of the map's axes, of the start cell and of the horizon
+    T, rng = 4, np.random.default_rng(7)
+    world = make_world(nx=7, ny=4, horizon=T, blocked=[(2, 1), (5, 3)])
+    motion = make_motion(8)
+    start = (3, 1, 2)
+    reserved = rng.random((T, 7, 4)) < 0.2
+    reserved[:, 3, 1] = True  # the start cell is reserved, yet allowed at t = 0
+    space = mdp.build(world, motion, start, reserved=reserved)
+    layers = bfs_layers(world, motion, start, T, reserved)
+    assert [{tuple(s) for s in space.states(t).tolist()} for t in range(T)] == layers
+    reward = rng.random((T, 7, 4, 8))
+    sol = mdp.solve(space, reward, stationary_reward=0.3)
+    assert sol.value == pytest.approx(brute_force_best(world, motion, start, T, reward, 0.3, "paper", reserved),
+                                      abs=1e-9)
+    assert sol.trajectory.shape == (T, 3)
