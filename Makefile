@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
 .DEFAULT_GOAL := help
-.PHONY: help install lint test bench demo reproduce wheel docker docker-context docker-smoke mutation
+.PHONY: help install lint test bench demo reproduce readme wheel docker docker-context docker-smoke mutation
 
 help: ## List the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-12s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -25,9 +25,12 @@ lint: $(STAMP) ## ruff (style, imports, bugbear) and mypy (types), as configured
 test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
 	$(BIN)/python -m pytest
 
-mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards with their fast tests
+MUTANTS ?= "greedy_perspectives.camera*" "greedy_perspectives.rewards*" "greedy_perspectives.mdp*" \
+	"greedy_perspectives.metrics*" "greedy_perspectives.oracle.core*camera_key*" "greedy_perspectives.oracle.core*code_digest*"
+
+mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards and the cache key with their fast tests (MUTANTS= narrows)
 	$(BIN)/python -m pip install -q mutmut
-	$(BIN)/mutmut run --max-children 2; $(BIN)/mutmut results
+	$(BIN)/mutmut run --max-children 2 $(MUTANTS); $(BIN)/mutmut results
 
 bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json
@@ -37,6 +40,9 @@ demo: $(STAMP) ## Split, start configuration 0: 12 runs (both modes, round robin
 
 reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)
 	$(BIN)/greedy-perspectives reproduce --out results
+
+readme: $(STAMP) ## README.md's results block from results/ (after make reproduce; --check: see docs/cli.md)
+	$(BIN)/greedy-perspectives report readme results --write README.md
 
 IMAGE  ?= greedy-perspectives
 EXTRAS ?= service
