@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 
@@ -490,3 +491,61 @@ def test_a_non_square_map_with_a_reserved_start_off_the_diagonal_matches_brute_f
     assert sol.value == pytest.approx(brute_force_best(world, motion, start, T, reward, 0.3, "paper", reserved),
                                       abs=1e-9)
     assert sol.trajectory.shape == (T, 3)
+
+
+# ----------------------------------------------------------------------------------------------
+# Edges the mutation run found untested (make mutation; issue 17)
+# ----------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("d", [7, 12, -7, -12])
+def test_a_shift_longer_than_the_map_leaves_only_the_fill(d):
+    # (mutmut's max(n - d, 1) for max(n - d, 0) survives as an equivalent: a 1-row source
+    # broadcasts into the empty target slice, the same result)
+    a = np.arange(6 * 4, dtype=float).reshape(6, 4)
+    assert np.array_equal(mdp._push(a, d, 0, -1.0), np.full((6, 4), -1.0))
+    assert np.array_equal(mdp._push(a, 0, d, -1.0), np.full((6, 4), -1.0))
+    assert np.array_equal(mdp._pull(a, d, d, 0.0), np.zeros((6, 4)))
+
+
+def test_a_shift_by_the_map_size_minus_one_keeps_exactly_one_row():
+    a = np.arange(6 * 4, dtype=float).reshape(6, 4)
+    out = mdp._push(a, 5, 0, -1.0)
+    assert np.array_equal(out[5], a[0]) and np.array_equal(out[:5], np.full((5, 4), -1.0))
+
+
+def test_one_heading_is_a_valid_motion_model_and_zero_headings_is_named():
+    world = make_world(horizon=3)
+    one = S.MotionModel(headings=1, max_translation=1.5, max_heading_change=0.0)
+    space = mdp.build(world, one, (1, 1, 0))
+    assert space.reachable.shape == (3, 6, 6, 1)
+    # Reachable cells equal the plain BFS with the single heading (3 x 3 around (1, 1) at t = 1).
+    layers = bfs_layers(world, one, (1, 1, 0), 3)
+    for t in range(3):
+        got = {tuple(int(v) for v in s[:3]) for s in np.argwhere(space.reachable[t])}
+        assert got == layers[t]
+    assert len(layers[1]) == 9
+    zero = dataclasses.replace(one, headings=0)  # MotionModel does not check; build must
+    with pytest.raises(ValueError, match=r"^motion\.headings must be >= 1, got 0$"):
+        mdp.build(world, zero, (1, 1, 0))
+
+
+@pytest.mark.parametrize("dtype,shown", [(object, "object"), (np.complex128, "complex128"), ("U1", "<U1")])
+def test_solve_names_a_reward_that_is_not_a_real_array(dtype, shown):
+    world = make_world(horizon=3)
+    space = mdp.build(world, make_motion(8), (1, 1, 0))
+    bad = np.zeros((3, 6, 6, 8)).astype(dtype)
+    with pytest.raises(ValueError, match=rf"^reward must be a real array, got dtype {shown}$"):
+        mdp.solve(space, bad)
+
+
+def test_the_no_feasible_trajectory_message_names_the_horizon_and_the_start():
+    T = 3
+    world = make_world(horizon=T)
+    reserved = np.zeros((T, 6, 6), dtype=bool)
+    reserved[2] = True
+    space = mdp.build(world, make_motion(8), (1, 1, 0), reserved=reserved)
+    with pytest.raises(ValueError) as err:
+        mdp.solve(space, np.zeros((T, 6, 6, 8)))
+    assert str(err.value) == ("no feasible trajectory of 3 steps from the start state (1, 1, 0) "
+                              "(every continuation is blocked or reserved)")
