@@ -299,6 +299,67 @@ def test_side_by_side_viewports_carry_their_run_label_planner_and_reward(browser
     wait_for(browser, "return window.viewerState.labels.length === 0")
 
 
+def projected(s: dict, pos, vp: tuple[float, float, float, float]) -> tuple[float, float]:
+    """Client pixel of world point ``pos`` (m) in viewport ``vp`` = (left, top, width, height), client
+    pixels, through the page's camera matrices (column-major, as three.js stores them)."""
+    view = np.array(s["camera"]["view"]).reshape(4, 4).T
+    proj = np.array(s["camera"]["projection"]).reshape(4, 4).T
+    clip = proj @ view @ np.array([*pos, 1.0])
+    x, y = clip[:2] / clip[3]
+    return vp[0] + (x + 1) / 2 * vp[2], vp[1] + (1 - y) / 2 * vp[3]
+
+
+def click_at(drv, x: float, y: float) -> None:
+    """A real click at client pixel (x, y) of the canvas."""
+    from selenium.webdriver.common.action_chains import ActionChains
+    from selenium.webdriver.common.by import By
+
+    canvas = drv.find_element(By.ID, "scene3d")
+    rect = drv.execute_script("return arguments[0].getBoundingClientRect().toJSON()", canvas)
+    ActionChains(drv).move_to_element_with_offset(
+        canvas, int(round(x - rect["left"] - rect["width"] / 2)), int(round(y - rect["top"] - rect["height"] / 2))
+    ).click().perform()
+
+
+def test_side_by_side_click_picks_the_drone_of_the_viewport_under_the_pointer(browser, viewer):
+    """Side by side, a click is matched in the viewport under the pointer, with that viewport's camera
+    and that run's drones only (#14): one click in each half selects the drone drawn there."""
+    from selenium.webdriver.common.by import By
+
+    t = 3
+    browser.find_element(By.ID, "side-by-side").click()
+    go_to(browser, t)
+    canvas = browser.execute_script("return document.getElementById('scene3d').getBoundingClientRect().toJSON()")
+    half = canvas["width"] / 2
+    wait_for(browser, "const p = window.viewerState.camera.projection;"
+                      f"return Math.abs(p[5] / p[0] - {half / canvas['height']}) < 1e-4")  # drawn at the halves' aspect
+    s = state(browser)
+    data = scene(viewer)
+    assert sorted(r["planner"] for r in data["runs"]) == ["formation", "sequential"]  # two different runs
+    for k in (0, 1):  # the left viewport shows run 0, the right one run 1
+        vp = (canvas["left"] + k * half, canvas["top"], half, canvas["height"])
+        pts = np.array([projected(s, rb["poses"][t][:3], vp) for rb in data["runs"][k]["robots"]])
+        np.testing.assert_allclose([d["screen"] for d in s["runs"][k]["drones"]], pts, atol=0.01)
+        inside = (pts[:, 0] > vp[0] + 10) & (pts[:, 0] < vp[0] + half - 10) & (pts[:, 1] > vp[1] + 40) \
+            & (pts[:, 1] < vp[1] + vp[3] - 10)  # clear of the edges and the label
+        gaps = [np.sort(np.hypot(*(pts - p).T))[1] if ok else -1 for p, ok in zip(pts, inside)]
+        i = int(np.argmax(gaps))  # the most isolated of its run's drones in its viewport
+        assert gaps[i] > 0, pts
+        click_at(browser, *pts[i])
+        wait_for(browser, "const s = window.viewerState;"
+                          f"return s.image.loaded && s.image.run === {k} && s.image.robot === {i} && s.image.t === {t}")
+        assert state(browser)["selected"] == {"run": k, "robot": i}
+        run, rb = data["runs"][k], data["runs"][k]["robots"][i]
+        src = browser.find_element(By.ID, "drone-img").get_attribute("src")
+        assert src.endswith(f"api/image.png?run={k}&robot={i}&t={t}")
+        assert browser.find_element(By.ID, "drone-title").text == f"{rb['name']} of {run['label']}, t = {t}"
+        info = browser.find_element(By.ID, "drone-info").text
+        assert f"{rb['reward'][t]:.1f}" in info and f"{run['view_reward'][t]:.1f}" in info
+    assert state(browser)["errors"] == []
+    browser.find_element(By.ID, "side-by-side").click()
+    wait_for(browser, "return !window.viewerState.sideBySide")
+
+
 def test_serve_viewer_shows_an_uploaded_run(runs_dir, tmp_path):
     """``serve``'s /viewer: a run POSTed to /viewer/runs appears on its scenario's page, its drones
     in the page's state at the run's poses."""

@@ -269,26 +269,33 @@ function buildRunTable() {
 }
 
 // ---- rendering, picking ----------------------------------------------------------------------
+// The viewports, left to right, in CSS pixels from the canvas's top-left corner: side by side with two
+// or more runs shown, one per shown run (in the table's order) holding that run only; else the whole
+// canvas holding every shown run. render, pick and the drones' screen positions all use this layout.
+function viewports() {
+  const cv = renderer.domElement, w = cv.clientWidth, h = cv.clientHeight, shown = runs.filter((R) => R.visible);
+  if (!S.sideBySide || shown.length < 2) return [{ runs: shown, x: 0, w, h }];
+  const vw = w / shown.length;
+  return shown.map((R, i) => ({ runs: [R], x: i * vw, w: vw, h }));
+}
+
+function aim(vp) { camera.aspect = vp.w / vp.h; camera.updateProjectionMatrix(); }
+
 function render() {
   const cv = renderer.domElement, w = cv.clientWidth, h = cv.clientHeight;
   if (cv.width !== Math.floor(w * devicePixelRatio) || cv.height !== Math.floor(h * devicePixelRatio)) renderer.setSize(w, h, false);
-  const shown = runs.filter((R) => R.visible);
-  placeLabels(S.sideBySide && shown.length >= 2 ? shown : [], w);
-  if (!S.sideBySide || shown.length < 2) {
-    renderer.setScissorTest(false); renderer.setViewport(0, 0, w, h);
-    camera.aspect = w / h; camera.updateProjectionMatrix();
-    renderer.render(scene3, camera);
-    return;
-  }
-  renderer.setScissorTest(true);
-  const n = shown.length, vw = w / n;
-  camera.aspect = vw / h; camera.updateProjectionMatrix();
-  shown.forEach((R, i) => {
-    runs.forEach((Q) => { Q.group.visible = Q === R; });
-    if (S.mode !== 'actor') paintActors(runs.indexOf(R));
-    renderer.setViewport(i * vw, 0, vw, h); renderer.setScissor(i * vw, 0, vw, h);
+  const vps = viewports(), split = vps.length > 1;
+  placeLabels(split ? vps : []);
+  renderer.setScissorTest(split);
+  vps.forEach((vp) => {
+    if (split) {
+      runs.forEach((Q) => { Q.group.visible = Q === vp.runs[0]; });
+      if (S.mode !== 'actor') paintActors(runs.indexOf(vp.runs[0]));
+    }
+    aim(vp); renderer.setViewport(vp.x, 0, vp.w, h); renderer.setScissor(vp.x, 0, vp.w, h);
     renderer.render(scene3, camera);
   });
+  if (!split) return;
   runs.forEach((Q) => { Q.group.visible = Q.visible; });
   if (S.mode !== 'actor') paintActors(S.coverageRun);
 }
@@ -299,15 +306,15 @@ function labelText(R) {
   return `${R.run.label} · ${R.run.planner} · R_v(${S.t}) = ${v[S.t].toFixed(1)} · Σ_t R_v = ${total.toFixed(1)}`;
 }
 
-function placeLabels(shown, w) {
-  const box = $('vp-labels'), vw = shown.length ? w / shown.length : 0;
-  const want = shown.map((R, i) => `${runs.indexOf(R)}|${labelText(R)}|${i * vw}|${vw}`).join('\n');
+function placeLabels(vps) {
+  const box = $('vp-labels');
+  const want = vps.map((vp) => `${runs.indexOf(vp.runs[0])}|${labelText(vp.runs[0])}|${vp.x}|${vp.w}`).join('\n');
   if (box.dataset.key === want) return;  // render() runs every frame: touch the DOM only on a change
   box.dataset.key = want;
-  box.replaceChildren(...shown.map((R, i) => {
-    const k = runs.indexOf(R), div = document.createElement('div'), span = document.createElement('span');
+  box.replaceChildren(...vps.map((vp) => {
+    const R = vp.runs[0], k = runs.indexOf(R), div = document.createElement('div'), span = document.createElement('span');
     div.className = 'vp-label'; div.dataset.run = k;
-    div.style.left = `${i * vw}px`; div.style.width = `${vw}px`;
+    div.style.left = `${vp.x}px`; div.style.width = `${vp.w}px`;
     span.style.setProperty('--run-color', RUN_COLORS[k % RUN_COLORS.length]);
     span.textContent = labelText(R);
     div.appendChild(span);
@@ -315,20 +322,29 @@ function placeLabels(shown, w) {
   }));
 }
 
+// A click picks among the drones of the viewport under the pointer, with that viewport's projection.
 function pick(ev) {
-  const rect = renderer.domElement.getBoundingClientRect();
-  const ndc = new THREE.Vector2(((ev.clientX - rect.left) / rect.width) * 2 - 1, -((ev.clientY - rect.top) / rect.height) * 2 + 1);
-  const ray = new THREE.Raycaster(); ray.setFromCamera(ndc, camera);
-  const bodies = runs.filter((R) => R.visible).flatMap((R) => R.drones.flatMap((D) => D.drone.children));
-  const hit = ray.intersectObjects(bodies, false)[0];
+  const rect = renderer.domElement.getBoundingClientRect(), px = ev.clientX - rect.left, py = ev.clientY - rect.top;
+  const vp = viewports().find((v) => px >= v.x && px < v.x + v.w);
+  let hit = null;
+  if (vp) {
+    aim(vp);
+    const ndc = new THREE.Vector2((px - vp.x) / vp.w * 2 - 1, -(py / vp.h) * 2 + 1);
+    const ray = new THREE.Raycaster(); ray.setFromCamera(ndc, camera);
+    hit = ray.intersectObjects(vp.runs.flatMap((R) => R.drones.flatMap((D) => D.drone.children)), false)[0];
+  }
   S.selected = hit ? { run: hit.object.userData.run, robot: hit.object.userData.robot } : null;
   setStep(S.t);
 }
 
-function screenOf(obj) {
+// Where a drone of run R is drawn, in client pixels; null where R is hidden.
+function screenOf(obj, R) {
   const rect = renderer.domElement.getBoundingClientRect(), v = new THREE.Vector3();
+  const vp = viewports().find((q) => q.runs.includes(R));
+  if (!vp) return null;
+  aim(vp);
   obj.getWorldPosition(v).project(camera);
-  return [rect.left + (v.x + 1) / 2 * rect.width, rect.top + (1 - v.y) / 2 * rect.height];
+  return [rect.left + vp.x + (v.x + 1) / 2 * vp.w, rect.top + (1 - v.y) / 2 * vp.h];
 }
 
 function snapshot() {
@@ -340,11 +356,12 @@ function snapshot() {
     counts: { mapBoxes: mapMesh.count, actors: actors.length, drones: runs.reduce((n, R) => n + R.drones.length, 0), runs: runs.length },
     actors: actors.map((A) => ({ name: A.a.name, position: xyz(A.group), yaw: A.group.rotation.z, color: A.a.color })),
     runs: runs.map((R) => ({ label: R.run.label, visible: R.visible, drones: R.drones.map((D) => ({
-      name: D.rb.name, position: xyz(D.drone), yaw: D.drone.rotation.z, screen: screenOf(D.drone) })) })),
+      name: D.rb.name, position: xyz(D.drone), yaw: D.drone.rotation.z, screen: screenOf(D.drone, R) })) })),
     labels: [...document.querySelectorAll('#vp-labels .vp-label')].map((el) => {
       const r = el.getBoundingClientRect();
       return { run: +el.dataset.run, text: el.textContent, left: r.left, width: r.width };
     }),
+    camera: { view: camera.matrixWorldInverse.toArray(), projection: camera.projectionMatrix.toArray() },
     selected: S.selected ? { ...S.selected } : null, image: { ...S.image }, colorbar: S.colorbar ? { ...S.colorbar } : null,
   };
 }
