@@ -8,6 +8,7 @@ log (stderr, silenced by ``-q`` and by ``--json``).
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 
 import click
 
@@ -59,21 +60,31 @@ def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, sweep_ste
                        f"{r['readback_vs_compute']:.2f}x; counts equal reference: {r['counts_equal_reference']}")
 
 
+def _cold_plan_options(fn: Callable[..., None]) -> Callable[..., None]:
+    """The options of the cold-plan benchmarks (``bench plan``, ``bench altitude``)."""
+    fn = input_errors(start="--start", rounds="--rounds")(fn)
+    for option in reversed([
+            click.option("--scenario", "name", default="split", show_default=True),
+            click.option("--start", default=0, show_default=True),
+            click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1)),
+            click.option("--json", "as_json", is_flag=True, help="Print the result as JSON."),
+            click.option("-o", "--output", type=click.Path(dir_okay=False), default=None,
+                         help="Also write the JSON here.")]):
+        fn = option(fn)
+    return fn
+
+
 def _plan_line(res: dict) -> str:
     extra = (f"; the authors' C++ planner: about {res['authors_cpp_seconds']:.0f} s (a recorded reference, "
              f"not measured here)" if res["authors_cpp_seconds"] else "")
     return (f"plan {res['scenario']} start {res['start']} ({res['robots']} robots): cold cache "
             f"{res['cold_seconds']:.2f} s, warm disk cache {res['warm_disk_seconds']:.2f} s, warm memory "
-            f"{res['warm_memory_seconds']:.2f} s{extra}")
+            f"{res['warm_memory_seconds']:.2f} s; cold with two render processes "
+            f"{res['cold_two_process_seconds']:.2f} s ({res['two_process_speedup']:.2f}x){extra}")
 
 
 @bench.command("plan")
-@click.option("--scenario", "name", default="split", show_default=True)
-@click.option("--start", default=0, show_default=True)
-@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1))
-@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
-@input_errors(start="--start", rounds="--rounds")
+@_cold_plan_options
 def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: str | None) -> None:
     """Wall time to plan a scenario with a cold and a warm oracle cache."""
     from ..bench import bench_plan
@@ -91,12 +102,7 @@ def _altitude_line(res: dict) -> str:
 
 
 @bench.command("altitude")
-@click.option("--scenario", "name", default="split", show_default=True)
-@click.option("--start", default=0, show_default=True)
-@click.option("--rounds", default=3, show_default=True, type=click.IntRange(min=1))
-@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
-@input_errors(start="--start", rounds="--rounds")
+@_cold_plan_options
 def bench_altitude_cmd(name: str, start: int, rounds: int, as_json: bool, output: str | None) -> None:
     """Cold plan with altitudes 3/5/7 m against one altitude, interleaved in one run."""
     from ..bench import bench_altitude
