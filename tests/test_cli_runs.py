@@ -29,7 +29,9 @@ def test_plan_prints_the_header_a_row_per_run_and_where_it_wrote(tmp_path, cache
     lines = r.stdout.splitlines()
     assert lines[:2] == ["merge: formation (paper), 4 robots, 2 actors, 17 steps", PLAN_HEAD]
     rec = json.loads((out / "merge-formation.json").read_text())
-    assert lines[2] == plan_row(rec) and re.match(r"^    -       1365\.9    2    1     1     92878\.7 ", lines[2])
+    # objective 92880.7 since the depth-tie rule (an actor face wins against a coplanar map face,
+    # issue 16): 92878.7 before, per-robot view reward 1365.863 -> 1365.892
+    assert lines[2] == plan_row(rec) and re.match(r"^    -       1365\.9    2    1     1     92880\.7 ", lines[2])
     assert lines[3:] == [f"wrote 1 run(s) to {out}"] and r.stderr == ""
 
 
