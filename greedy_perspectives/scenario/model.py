@@ -474,11 +474,7 @@ def check_pose_array(poses: ArrayLike, columns: int = 4) -> np.ndarray:
     if arr.ndim != 2 or arr.shape[1] != columns:
         names = ", ".join(POSE_COLUMNS[:columns])
         raise ValueError(f"poses must be an (n, {columns}) array {names}; got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        i, c = (int(v) for v in np.argwhere(bad)[0])
-        name = POSE_COLUMNS[c]
-        raise BoundsError("poses", i, c, name, arr[i, c], f"{name} must be a finite number, got {arr[i, c]!r}")
+    _check_finite("poses", arr, POSE_COLUMNS)
     if columns == 5:
         t = arr[:, 4]
         frac = t != np.floor(t)
@@ -486,6 +482,15 @@ def check_pose_array(poses: ArrayLike, columns: int = 4) -> np.ndarray:
             i = int(np.argmax(frac))
             raise BoundsError("poses", i, 4, "t", t[i], f"t must be an integer, got {t[i]!r}")
     return arr
+
+
+def _check_finite(kind: str, arr: np.ndarray, columns: tuple[str, ...]) -> None:
+    """:class:`BoundsError` (``kind``) for the first non-finite value of ``arr (n, c)``, row-major."""
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        i, c = (int(v) for v in np.argwhere(bad)[0])
+        name = columns[c]
+        raise BoundsError(kind, i, c, name, arr[i, c], f"{name} must be a finite number, got {arr[i, c]!r}")
 
 
 ACTOR_COLUMNS = ("x", "y", "theta")
@@ -502,11 +507,7 @@ def check_actor_poses(scenario: Scenario, actors: ArrayLike) -> np.ndarray:
     n = scenario.n_actors
     if arr.shape != (n, 3):
         raise ValueError(f"actors must be an ({n}, 3) array x, y, theta (one row per actor); got shape {arr.shape}")
-    bad = ~np.isfinite(arr)
-    if bad.any():
-        i, c = (int(v) for v in np.argwhere(bad)[0])
-        name = ACTOR_COLUMNS[c]
-        raise BoundsError("actors", i, c, name, arr[i, c], f"{name} must be a finite number, got {arr[i, c]!r}")
+    _check_finite("actors", arr, ACTOR_COLUMNS)
     nx, ny = scenario.world.shape
     g = scenario.world.grid_size
     bounds = (Bound("x", 0.0, float(nx * g), "off the map", False),
