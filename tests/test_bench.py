@@ -28,6 +28,13 @@ def _positive(*values: float) -> bool:
     return all(isinstance(v, float) and math.isfinite(v) and v > 0 for v in values)
 
 
+def _ratio_of_rounded(ratio, num, den, half):
+    """True when ``ratio`` (rounded to 3 decimals) is num / den taken before num and den were each
+    rounded to +-half: the record's ratio is of the unrounded values, so comparing it with a ratio of
+    the rounded ones fails at a rounding boundary (it did once in CI: 1.308 against 1.307)."""
+    return (num - half) / (den + half) - 0.0005 <= ratio <= (num + half) / (den - half) + 0.0005
+
+
 def test_machine_info_names_python_cpus_and_version():
     info = bench.machine_info()
     assert set(info) == {"python", "machine", "cpus", "greedy_perspectives"}
@@ -67,7 +74,7 @@ def test_plan_record_keys_and_the_warm_disk_cache_replays_the_plan():
     assert "recorded reference" in r["authors_cpp_seconds_source"] and "issue 4" in r["authors_cpp_seconds_source"]
     assert _positive(r["cold_seconds"], r["warm_disk_seconds"], r["warm_memory_seconds"], r["cold_two_process_seconds"])
     assert r["same_plan_two_processes"] is True
-    assert r["two_process_speedup"] == round(r["cold_seconds"] / r["cold_two_process_seconds"], 3)
+    assert _ratio_of_rounded(r["two_process_speedup"], r["cold_seconds"], r["cold_two_process_seconds"], 0.0005)
 
 
 @pytest.mark.gl
@@ -131,7 +138,7 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     assert set(res) == {"sweeps", "sweep_steps", "renderer", "two_process"}
     tp = res["two_process"]
     assert tp["scenario"] == "split" and tp["states"] == 30 * 30 * 8 * 15 and tp["equal"] is True
-    assert tp["speedup"] == round(tp["two_processes"] / tp["one_process"], 3) and _positive(tp["one_process"])
+    assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05) and _positive(tp["one_process"])
     assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
     assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
     # the extra keys sit beside the scenario records; scenario_records drops them again
