@@ -138,7 +138,8 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     assert set(res) == {"sweeps", "sweep_steps", "renderer", "two_process"}
     tp = res["two_process"]
     assert tp["scenario"] == "split" and tp["states"] == 30 * 30 * 8 * 15 and tp["equal"] is True
-    assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05) and _positive(tp["one_process"])
+    assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05)
+    assert _positive(tp["one_process"])
     assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
     assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
     # the extra keys sit beside the scenario records; scenario_records drops them again

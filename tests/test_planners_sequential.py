@@ -11,7 +11,7 @@ import pytest
 from greedy_perspectives.metrics import collisions
 from greedy_perspectives.oracle import OracleStats, RewardOracle
 from greedy_perspectives.planners import plan
-from greedy_perspectives.planners.sequential import plan_round_robin, plan_sequential, stationary_flags
+from greedy_perspectives.planners.sequential import first_robots, plan_round_robin, plan_sequential, stationary_flags
 from greedy_perspectives.rewards import marginal_gain, view_reward
 
 from .planning_world import (
@@ -273,3 +273,37 @@ def test_round_robin_ends_where_no_single_robot_can_improve(tmp_path, seed):
     assert joint[:, i1].max() <= rr.objective * (1 + 1e-6) and joint[i0, :].max() <= rr.objective * (1 + 1e-6)
     if seed in (0, 7):
         assert rr.objective < joint.max() - 1e-3
+
+
+@pytest.mark.parametrize("planner,compat",
+                         [("sequential", "paper"), ("nocol", "paper"), ("sequential", "authors-camera")])
+def test_the_first_robots_of_a_run_are_the_run_of_those_robots_alone(tiny, planner, compat):
+    sc, oracle = tiny
+    full = plan(planner, sc, oracle, 0, compat=compat)
+    assert len(full.marks) == sc.n_robots
+    # the marks grow robot by robot and the last one is the whole run's cache count
+    assert [m["total"] for m in full.marks] == sorted(m["total"] for m in full.marks)
+    assert (full.marks[-1]["hits"], full.marks[-1]["misses"]) == (full.cache["hits"], full.cache["misses"])
+    for n in range(1, sc.n_robots + 1):
+        sub = sc.with_robots(n)
+        part, alone = first_robots(full, sub, n), plan(planner, sub, oracle, 0, compat=compat)
+        assert [r.states.tolist() for r in part.robots] == [r.states.tolist() for r in alone.robots]
+        assert part.view_reward.tolist() == alone.view_reward.tolist()  # bit for bit
+        assert (part.objective, part.per_robot_view_reward, part.info) == (alone.objective, alone.per_robot_view_reward,
+                                                                          alone.info)
+        mark = full.marks[n - 1]
+        assert part.timings["total"] == mark["total"] and part.cache["misses"] == mark["misses"]
+
+
+def test_first_robots_refuses_a_run_whose_fewer_robots_would_plan_differently(tmp_path, tiny):
+    tables = [target(0), target(1), np.zeros((3, 6, 3))]
+    _, boxed = corridor_plan(tmp_path, (1, 2, 0), tables, "paper")  # robot 2's start was protected
+    with pytest.raises(ValueError, match=r"robots \[2\] had their start cells protected"):
+        first_robots(boxed, res_scenario(tmp_path).with_robots(2), 2)
+    sc, oracle = tiny
+    with pytest.raises(ValueError, match="start-cells rule"):
+        first_robots(plan("sequential", sc, oracle, 0, compat="authors-start-cells"), sc.with_robots(1), 1)
+    with pytest.raises(ValueError, match="sequential or nocol"):
+        first_robots(plan("round-robin", sc, oracle, 0), sc.with_robots(1), 1)
+    with pytest.raises(ValueError, match="index order"):
+        first_robots(plan_sequential(sc, oracle, 0, order=list(range(sc.n_robots))[::-1]), sc.with_robots(1), 1)

@@ -51,3 +51,14 @@ def test_scaling_note_and_consistency_check():
     assert note.endswith("differ by at most 0 in per-robot view reward (consistent).")
     off = dict(same, per_robot_view_reward=50.1)
     assert "(**inconsistent**)" in scaling_consistency(ReportData([full, off]))
+
+
+def test_scaling_note_says_when_fewer_robots_were_taken_from_a_whole_team_run():
+    whole = record("large", group="scaling", robots=2, per=50.0, start=0, cache={"hits": 0, "misses": 10},
+                   seconds={"total": 2.0, "render": 1.0})
+    alone = record("large", group="scaling", robots=1, per=50.0, start=0, cache={"hits": 0, "misses": 5},
+                   seconds={"total": 1.0, "render": 0.5})
+    assert "derived_from" not in scaling_note(ReportData([whole, alone]))
+    taken = dict(alone, derived_from="large-sequential-k02-0")
+    note = scaling_note(ReportData([whole, taken]))
+    assert "taken from 1 run(s) of the whole team" in note and "timed up to its last robot" in note

@@ -40,8 +40,10 @@ def test_reproduce_tasks_cover_the_papers_experiments():
         for c in ("paper", "authors-code")}
     assert len([t for t in main if t.planner == "sequential" and t.compat == "paper"]) == 50
     scaling = by["scaling"]
-    assert {t.robots for t in scaling} == set(range(1, 19)) and len(scaling) == 180
-    assert all(t.fresh_cache and t.scenario == "large" for t in scaling)
+    # one task per start plans all 18 robots and writes the runs of 1..18 (test_runs_worker.py)
+    assert [(t.start, t.robots) for t in scaling] == [(k, 18) for k in range(10)]
+    assert all(t.fresh_cache and t.prefixes and t.scenario == "large" for t in scaling)
+    assert [t.stem("large") for t in scaling[:2]] == ["large-sequential-k18-0", "large-sequential-k18-1"]
     assert {t.scenario for t in by["round-robin"]} == {"split", "corridor"}
 
 

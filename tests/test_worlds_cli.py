@@ -210,8 +210,10 @@ def test_reproduce_runs_the_experiment_set_on_user_scenarios(tmp_path):
     res = run("--cache-dir", str(tmp_path / "cache"), "reproduce", "--scenario", str(tmp_path / "w1"), "--scenario",
               str(tmp_path / "w2"), "--starts", "0-1", "--out", str(out), "--workers", "1")
     assert res.exit_code == 0, res.output
-    # per scenario: sequential and nocol on 2 starts, 1 formation, scaling 1..2 robots on 2 starts
-    assert "18 runs done, 0 already done (skipped), 0 failed" in res.output
+    # per scenario: sequential and nocol on 2 starts, 1 formation, and scaling on 2 starts (one run
+    # each plans both robots and also writes the 1-robot run taken from it)
+    assert "14 runs done, 0 already done (skipped), 0 failed" in res.output
+    assert len(list((out / "runs").glob("*.json"))) == 18
     text = (out / "REPORT.md").read_text()
     for name in ("w1", "w2"):
         section = text[text.index(f"## {name}"):]

@@ -54,6 +54,10 @@ class PlanResult:
     #: measured (not deterministic) per-planner details that ``plan --json`` shows at the top level
     #: (the receding planner's ``replans`` and ``replan_seconds``); ``info`` stays a function of the inputs
     measured: dict[str, Any] = field(default_factory=dict)
+    #: sequential pass only, one per robot in planning order: the plan's timings (seconds: render,
+    #: build, solve, total) and cache counts (hits, misses) so far when that robot's trajectory was
+    #: fixed, i.e. what a run of the robots up to it measured (:func:`~.sequential.first_robots`)
+    marks: tuple[dict[str, float], ...] = ()
 
     @property
     def objective(self) -> float:

@@ -29,6 +29,12 @@ MDP is :mod:`greedy_perspectives.mdp_levels`; a planned robot reserves its cell 
 
 Without constraints this is greedy submodular maximisation over a partition matroid: within 1/2
 of the optimum (Fisher et al. 1978). With them there is no such guarantee.
+
+A robot's plan never depends on the robots planned after it, so the first ``n`` robots of a
+sequential run in index order are the run of the scenario's first ``n`` robots (when no start had
+to be protected): :func:`first_robots` gives that run, its timings from the ``marks`` the pass
+takes after each robot. The scaling experiment (paper Fig. "scale") uses it to get every robot
+count from one run per start.
 """
 
 from __future__ import annotations
@@ -46,7 +52,7 @@ from . import levels
 from .compat import compat_flags
 from .result import PlanResult, RobotPlan
 
-__all__ = ["plan_sequential", "plan_round_robin", "stationary_flags"]
+__all__ = ["plan_sequential", "plan_round_robin", "stationary_flags", "first_robots"]
 
 
 def stationary_flags(actions: np.ndarray, authors: bool = False) -> np.ndarray:
@@ -110,6 +116,10 @@ class _Planner:
         self.nx, self.ny = scenario.world.shape
         self.K = scenario.motion.headings
         self.seconds = {"build": 0.0, "solve": 0.0}
+        self.t_start = time.perf_counter()
+        st = oracle.stats
+        self.stats0 = (st.hits, st.misses, st.render_seconds)
+        self.marks: list[dict[str, float]] = []  # after each robot of the (last) first pass
         n = scenario.n_robots
         self.protected: set[int] = set(range(n)) if flags.start_cells else set()  # start cells kept free
 
@@ -153,6 +163,18 @@ class _Planner:
         traj_dens = dens[index[(steps,) + tuple(tr.T)]]  # (T, F)
         return sol, traj_dens, space.n_states
 
+    def timings(self) -> tuple[dict[str, float], dict[str, int]]:
+        """Seconds (render, build, solve, total) and cache counts (hits, misses) of the plan so far."""
+        st = self.oracle.stats
+        seconds = {"render": st.render_seconds - self.stats0[2], "build": self.seconds["build"],
+                   "solve": self.seconds["solve"], "total": time.perf_counter() - self.t_start}
+        return seconds, {"hits": st.hits - self.stats0[0], "misses": st.misses - self.stats0[1]}
+
+    def mark(self) -> None:
+        """Note :meth:`timings` now, after a robot's trajectory was fixed in the first pass."""
+        seconds, cache = self.timings()
+        self.marks.append({**seconds, **cache})
+
     def value_of(self, traj: np.ndarray, dens: np.ndarray, coverage: np.ndarray) -> float:
         """Robot objective of a fixed trajectory: marginal view rewards plus stationary rewards."""
         actions = np.diff(traj, axis=0)
@@ -182,12 +204,14 @@ def _first_pass(p: _Planner, order: list[int]) -> tuple[np.ndarray, dict[int, An
         coverage = np.zeros((p.T, p.oracle.n_faces))
         trajs: dict[int, np.ndarray] = {}
         out: dict[int, Any] = {}
+        p.marks = []
         try:
             for i in order:
                 sol, dens, n_states = p.solve_robot(i, coverage, p.reserved_for(i, trajs))
                 trajs[i] = np.asarray(sol.trajectory)
                 coverage += dens
                 out[i] = (sol, dens, n_states)
+                p.mark()
         except _Stuck as stuck:
             if stuck.robot in p.protected:  # cannot happen: staying put is then always feasible
                 raise RuntimeError(f"robot {stuck.robot} stuck with its start cell protected") from None
@@ -205,18 +229,48 @@ def _order(scenario: Scenario, order: Sequence[int] | None) -> list[int]:
     return order
 
 
-def _result(p: _Planner, name: str, start: int, plans: dict[int, RobotPlan], t_start: float,
-            stats0: tuple[int, int, float], info: dict[str, Any]) -> PlanResult:
+def _result(p: _Planner, name: str, start: int, plans: dict[int, RobotPlan], info: dict[str, Any],
+            marks: tuple[dict[str, float], ...] = ()) -> PlanResult:
     robots = tuple(plans[i] for i in sorted(plans))
+    timings, cache = p.timings()
+    return _assemble(p.sc.name, name, start, p.compat, robots, p.eps, timings, cache, info, marks)
+
+
+def _assemble(scenario: str, name: str, start: int, compat: str, robots: tuple[RobotPlan, ...], eps: float,
+              timings: dict[str, float], cache: dict[str, int], info: dict[str, Any],
+              marks: tuple[dict[str, float], ...] = ()) -> PlanResult:
     dens = np.stack([r.densities for r in robots], axis=1)  # (T, N, F)
-    stationary = p.eps * float(sum(int(r.stationary.sum()) for r in robots if r.stationary is not None))
-    st = p.oracle.stats
-    timings = {"render": st.render_seconds - stats0[2], "build": p.seconds["build"], "solve": p.seconds["solve"],
-               "total": time.perf_counter() - t_start}
-    return PlanResult(scenario=p.sc.name, planner=name, start=start, compat=p.compat, robots=robots,
+    stationary = eps * float(sum(int(r.stationary.sum()) for r in robots if r.stationary is not None))
+    return PlanResult(scenario=scenario, planner=name, start=start, compat=compat, robots=robots,
                       view_reward=np.asarray(view_reward(dens), dtype=np.float64), stationary_reward=stationary,
-                      timings=timings, cache={"hits": st.hits - stats0[0], "misses": st.misses - stats0[1]},
-                      info=info, robots_counted=p.sc.n_robots)
+                      timings=timings, cache=cache, info=info, robots_counted=len(robots), marks=marks)
+
+
+def first_robots(result: PlanResult, scenario: Scenario, n: int) -> PlanResult:
+    """The run of ``scenario``'s first ``n`` robots, taken from ``result``, a sequential (or
+    nocol) run of all of them in index order (module doc): the same trajectories, view rewards,
+    objective and info as planning them alone, and the timings and cache counts the pass had when
+    robot ``n - 1`` was fixed. ``ValueError`` when ``result`` cannot give it: another planner or
+    order, a protected start (planning fewer robots would protect none), or no marks."""
+    if result.planner not in ("sequential", "nocol"):
+        raise ValueError(f"first_robots needs a sequential or nocol run, got {result.planner!r}")
+    n_all = result.n_robots
+    if not 1 <= n <= n_all:
+        raise ValueError(f"n must be in 1..{n_all}, got {n}")
+    if list(result.info.get("order", [])) != list(range(n_all)) or len(result.marks) != n_all:
+        raise ValueError("first_robots needs a run in index order with one mark per robot")
+    if compat_flags(result.compat).start_cells:
+        raise ValueError("the start-cells rule reserves every robot's start cell: fewer robots plan differently")
+    if result.info.get("protected_starts"):
+        raise ValueError(f"robots {result.info['protected_starts']} had their start cells protected: the first "
+                         f"{n} robots planned alone may differ, so plan them alone")
+    mark = result.marks[n - 1]
+    timings = {k: float(mark[k]) for k in ("render", "build", "solve", "total")}
+    cache = {"hits": int(mark["hits"]), "misses": int(mark["misses"])}
+    info = {**result.info, "order": list(range(n)), "robot_values": list(result.info["robot_values"][:n])}
+    return _assemble(result.scenario, result.planner, 0 if result.start is None else result.start, result.compat,
+                     result.robots[:n], float(scenario.planner.stationary_reward), timings, cache, info,
+                     result.marks[:n])
 
 
 def plan_sequential(scenario: Scenario, oracle: DensityOracle, start: int = 0, constraints: bool | None = None,
@@ -226,8 +280,6 @@ def plan_sequential(scenario: Scenario, oracle: DensityOracle, start: int = 0, c
     ``constraints``: inter-robot collision constraints (default: the scenario's planner setting).
     ``order``: planning order (default: index order).
     """
-    t_start = time.perf_counter()
-    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
     if constraints is None:
         constraints = scenario.planner.inter_robot_constraints
     p = _Planner(scenario, oracle, start, bool(constraints), compat)
@@ -235,9 +287,10 @@ def plan_sequential(scenario: Scenario, oracle: DensityOracle, start: int = 0, c
     _, first = _first_pass(p, order)
     plans = {i: p.robot_plan(i, np.asarray(sol.trajectory), dens, n) for i, (sol, dens, n) in first.items()}
     name = "sequential" if constraints else "nocol"
-    return _result(p, name, start, plans, t_start, stats0,
+    return _result(p, name, start, plans,
                    {"order": order, "constraints": bool(constraints),
-                    "robot_values": [first[i][0].value for i in order], "protected_starts": sorted(p.protected)})
+                    "robot_values": [first[i][0].value for i in order], "protected_starts": sorted(p.protected)},
+                   tuple(p.marks))
 
 
 def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, rounds: int | None = None,
@@ -250,8 +303,6 @@ def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, 
     higher (by more than 1e-9 relative), so the joint objective never decreases and equal-valued
     alternatives never cycle; it stops early after a round without improvement.
     """
-    t_start = time.perf_counter()
-    stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
     if constraints is None:
         constraints = scenario.planner.inter_robot_constraints
     if rounds is None:
@@ -284,7 +335,7 @@ def plan_round_robin(scenario: Scenario, oracle: DensityOracle, start: int = 0, 
         if not improved:
             break
     plans = {i: p.robot_plan(i, trajs[i], dens[i], explored[i]) for i in order}
-    return _result(p, "round-robin", start, plans, t_start, stats0,
+    return _result(p, "round-robin", start, plans,
                    {"order": order, "constraints": bool(constraints), "protected_starts": sorted(p.protected),
                     "rounds": done, "max_rounds": rounds,
                     "robots_changed_per_round": changes, "view_reward_sum_per_round": objectives})

@@ -175,4 +175,16 @@ def scaling_note(data: ReportData) -> str:
             "needs (*views rendered* = cache misses; robots 1.. share cameras by tilt, so later robots reuse "
             "earlier robots' views). The wall-clock times are noisy: the sweep ran two worker processes on a "
             f"shared machine and the mean time per rendered view varied over {rng} between team sizes; the "
-            "number of views rendered is the deterministic part of the cost." + scaling_consistency(data))
+            "number of views rendered is the deterministic part of the cost." + _derived_note(data)
+            + scaling_consistency(data))
+
+
+def _derived_note(data: ReportData) -> str:
+    """How the runs of fewer robots were made, when some were taken from a run of all of them."""
+    derived = {r["derived_from"] for rs in data.scaling_runs.values() for r in rs if r.get("derived_from")}
+    if not derived:
+        return ""
+    return (f" The runs of fewer robots were taken from {len(derived)} run(s) of the whole team (one per start; "
+            "their files say `derived_from`): a robot's plan never depends on the robots planned after it, so the "
+            "first n robots' plans are the n-robot run's, and each team size is timed up to its last robot from the "
+            "same cold start.")

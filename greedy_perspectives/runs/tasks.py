@@ -16,7 +16,7 @@ from ..scenario.catalog import PAPER_SCENARIOS
 from .record import check_same_scenario, run_dir, run_stem, scenario_digest
 from .variants import motion_variant
 
-__all__ = ["Task", "make_tasks", "reproduce_tasks", "pending", "load_name", "PAPER_SCENARIOS"]
+__all__ = ["Task", "make_tasks", "reproduce_tasks", "scaling_tasks", "pending", "load_name", "PAPER_SCENARIOS"]
 
 @dataclass(frozen=True)
 class Task:
@@ -24,7 +24,10 @@ class Task:
     experiment); ``fresh_cache``: plan with an empty in-memory oracle cache and no disk cache,
     so the run's time includes all its rendering (as each of the paper's runs did); ``motion``: a
     motion variant of the scenario (:data:`~.variants.MOTION_VARIANTS`; ``paper``: as written; any
-    other adds ``-motion-<name>`` to the stem)."""
+    other adds ``-motion-<name>`` to the stem); ``prefixes``: also write the runs of the first
+    1 .. robots - 1 robots, taken from this one (a sequential run in index order:
+    :func:`~greedy_perspectives.planners.sequential.first_robots`, each with its own stem), before
+    this run's own files, so the task is done when its own JSON exists."""
 
     scenario: str  # a shipped name or a path, as given
     planner: str
@@ -34,6 +37,7 @@ class Task:
     fresh_cache: bool = False
     group: str = "main"  # which part of an experiment the run belongs to (for reports)
     motion: str = "paper"
+    prefixes: bool = False
 
     def stem(self, scenario_name: str) -> str:
         """The run's file stem, given the scenario's own name."""
@@ -85,11 +89,20 @@ def reproduce_tasks(only: list[str] | None = None, starts: list[int] | None = No
     tasks += make_tasks([n for n in ("split", "corridor") if n in names], ["round-robin"], starts, ("paper",),
                         "round-robin")
     if scaling and "large" in names:
-        large = load("large")
-        ks = range(large.n_starts) if starts is None else [k for k in starts if 0 <= k < large.n_starts]
-        tasks += [Task("large", "sequential", k, "paper", robots=n, fresh_cache=True, group="scaling")
-                  for n in range(1, large.n_robots + 1) for k in ks]
+        tasks += scaling_tasks("large", starts)
     return tasks
+
+
+def scaling_tasks(spec: str, starts: list[int] | None = None) -> list[Task]:
+    """The scaling experiment on scenario ``spec``: sequential with its first 1 .. N robots on
+    each of ``starts`` (None: all), each with a fresh cache so its time includes its rendering.
+    One task per start plans all N robots and writes the N runs (``prefixes``: robot ``i``'s plan
+    never depends on later robots, so the first n of the N are the n-robot run, timed up to robot
+    n - 1 from the same cold start)."""
+    sc = load(spec)
+    ks = range(sc.n_starts) if starts is None else [k for k in starts if 0 <= k < sc.n_starts]
+    return [Task(spec, "sequential", k, "paper", robots=sc.n_robots, fresh_cache=True, group="scaling",
+                 prefixes=True) for k in ks]
 
 
 def pending(tasks: list[Task], out: str | os.PathLike[str], force: bool = False) -> tuple[list[Task], list[str]]:

@@ -14,11 +14,13 @@ from __future__ import annotations
 import atexit
 import os
 import time
+from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ..metrics import RunMetrics, evaluate
-from ..planners import PlanResult, compat_flags, plan
+from ..planners import PlanResult, plan
+from ..planners.compat import averaging_of
 from ..scenario import Scenario, load
 from .record import run_record, write_run
 from .tasks import Task
@@ -36,8 +38,7 @@ def run_plan(scenario: Scenario, oracle: DensityOracle, planner: str, start: int
     or remote: any :class:`~greedy_perspectives.oracle.protocol.DensityOracle`)."""
     result = plan(planner, scenario, oracle, 0 if start is None else start, compat=compat, **kwargs)
     # the authors' scripts average the sequential runs' per-step CSVs over H + 1 rows
-    averaging = "authors-code" if compat_flags(compat).averaging and planner != "formation" else "paper"
-    return result, evaluate(result, scenario, averaging=averaging)
+    return result, evaluate(result, scenario, averaging=averaging_of(compat, planner))
 
 
 class Worker:
@@ -86,15 +87,43 @@ class Worker:
             else:
                 oracle = shared  # with_robots keeps robot indices and cameras: the same oracle serves it
             result, metrics = run_plan(sc, oracle, task.planner, task.start, compat=task.compat)
-            record = run_record(result, metrics, sc)
-            record["group"] = task.group
-            record["robots_requested"] = task.robots
-            record["fresh_cache"] = task.fresh_cache
-            record["motion"] = task.motion
-            write_run(out, record, result, stem=stem)
+            if task.prefixes:
+                self._write_prefixes(task, sc, result, out, stem)
+            self._write(task, sc, result, metrics, out, stem, task.robots)
             return stem, None, time.perf_counter() - t0
         except Exception as exc:  # a failed run is reported and the sweep goes on
             return stem, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0
+
+    @staticmethod
+    def _write(task: Task, sc: Scenario, result: PlanResult, metrics: RunMetrics, out: Path, stem: str,
+               robots: int | None, derived_from: str | None = None) -> None:
+        record = run_record(result, metrics, sc)
+        record["group"] = task.group
+        record["robots_requested"] = robots
+        record["fresh_cache"] = task.fresh_cache
+        record["motion"] = task.motion
+        if derived_from is not None:
+            record["derived_from"] = derived_from
+        write_run(out, record, result, stem=stem)
+
+    def _write_prefixes(self, task: Task, sc: Scenario, result: PlanResult, out: Path, stem: str) -> None:
+        """The runs of ``sc``'s first 1 .. N - 1 robots (``task.prefixes``), taken from ``result``
+        (:func:`~..planners.sequential.first_robots`), or planned alone, each with a fresh cache,
+        where that cannot be (a start had to be protected)."""
+        from ..oracle import RewardOracle
+        from ..planners.sequential import first_robots
+
+        for n in range(1, sc.n_robots):
+            sub = sc.with_robots(n)
+            part = replace(task, robots=n, prefixes=False)
+            try:
+                res, source = first_robots(result, sub, n), stem
+            except ValueError:
+                shared = self.oracle(task.scenario)
+                oracle = RewardOracle(sub, cache_dir=False, renderer=shared.renderer) if task.fresh_cache else shared
+                res, source = plan(task.planner, sub, oracle, task.start or 0, compat=task.compat), None
+            metrics = evaluate(res, sub, averaging=averaging_of(task.compat, task.planner))
+            self._write(part, sub, res, metrics, out, part.stem(sc.name), n, source)
 
     def close(self) -> None:
         """Close every oracle (and so its GL context); idempotent."""

@@ -33,7 +33,7 @@ from ..runs.api import Progress
 from ..runs.inputs import parse_starts
 from ..runs.summary import load_runs, write_summary
 from ..runs.sweep import SweepReport, sweep
-from ..runs.tasks import Task, make_tasks
+from ..runs.tasks import Task, make_tasks, scaling_tasks
 from ..scenario import Scenario, load
 
 __all__ = ["reproduce_scenarios", "user_tasks", "write_user_report", "PLANNERS"]
@@ -63,9 +63,7 @@ def user_tasks(dirs: Sequence[str], starts: Sequence[int] | None = None, scaling
         planners = [p for p in PLANNERS if p != "formation" or sc.formation is not None]
         tasks += make_tasks([d], planners, None if starts is None else list(starts), ("paper",), "main")
         if scaling and sc.n_robots > 1:
-            ks = range(sc.n_starts) if starts is None else [k for k in starts if 0 <= k < sc.n_starts]
-            tasks += [Task(d, "sequential", k, "paper", robots=n, fresh_cache=True, group="scaling")
-                      for n in range(1, sc.n_robots + 1) for k in ks]
+            tasks += scaling_tasks(d, None if starts is None else list(starts))
     return tasks
 
 
