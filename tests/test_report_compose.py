@@ -373,3 +373,20 @@ def test_sections_come_in_order_after_the_header(tmp_path):
         "## Altitude as a decision (issue 16): altitudes 3/5/7 m against fixed 5 m", "## Timing", "## Figures"]
     assert "Figures not made (`--no-figures`)." in md
     assert "Not run (`reproduce --no-altitude`, or run `greedy-perspectives study altitude`)." in md
+
+
+def test_planning_time_sum_counts_a_derived_team_size_once_inside_its_whole_team_run(tmp_path):
+    (tmp_path / "runs").mkdir()
+    recs = _scaling_records([10.0, 12.0], [100.0, 150.0])  # 1 and 2 robots, two starts: 9.9 + 10.1 + 11.88 + 12.12 s
+    for i, r in enumerate(recs):
+        (tmp_path / "runs" / f"split-sequential-k{r['robots']:02d}-{i}.json").write_text(json.dumps(r))
+    md = write_report(tmp_path, figures=False).read_text()
+    assert "the sum of their planning times is 44.0 s." in md
+    for i, r in enumerate(recs):  # now the 1-robot runs say they were taken from the 2-robot runs
+        if r["robots"] == 1:
+            r = dict(r, derived_from=f"split-sequential-k02-{r['start']}")
+        (tmp_path / "runs" / f"split-sequential-k{r['robots']:02d}-{i}.json").write_text(json.dumps(r))
+    md = write_report(tmp_path, figures=False).read_text()
+    assert ("the sum of their planning times is 24.0 s (the 2 team sizes taken from a whole-team scaling run are "
+            "timed inside that run, so they are not added again).") in md
+    assert "Sum of the per-run planning times in the run files: 24.0 s (the 2 team sizes" in md

@@ -210,8 +210,8 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
 @click.option("--no-scaling", is_flag=True, help="Skip the scaling experiment (Large with 1..18 robots).")
 @click.option("--no-figures", is_flag=True, help="Tables and report only.")
 @click.option("--no-altitude", is_flag=True, help="Skip the altitude study (sequential with altitudes 3/5/7 m "
-                                                  "against fixed 5 m on the first 5 starts, into OUT/altitude; "
-                                                  "all 10: study altitude).")
+                                                  "against fixed 5 m on the same starts, into OUT/altitude; "
+                                                  "alone: study altitude).")
 @click.option("--no-limits", is_flag=True, help="Skip the 'under equal limits' runs (feasible formation, fast motion).")
 @click.option("--no-exact", is_flag=True, help="Skip the exact-optimum study (100 small instances).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),

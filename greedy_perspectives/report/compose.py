@@ -79,10 +79,21 @@ class Parts:
     command_seconds: float | None = None  # the whole command so far: sweep, report, tables, figures
     altitude: list[str] = field(default_factory=list)  # the altitude study's section (report/altitude.py)
     out: Path | None = None  # the results folder (the exact study's files under out/exact)
-    total_run_s: float = field(init=False)
+    total_run_s: float = field(init=False)  # planning time of the runs made (not those taken from one)
+    derived_runs: int = field(init=False)  # team sizes taken from a whole-team run (``derived_from``)
 
     def __post_init__(self) -> None:
-        self.total_run_s = sum(float(r["seconds"].get("total", 0.0)) for r in self.data.runs)
+        made = [r for r in self.data.runs if not r.get("derived_from")]
+        self.total_run_s = sum(float(r["seconds"].get("total", 0.0)) for r in made)
+        self.derived_runs = len(self.data.runs) - len(made)
+
+    @property
+    def total_text(self) -> str:
+        """:attr:`total_run_s` in words, saying what it leaves out."""
+        if not self.derived_runs:
+            return f"{self.total_run_s:.1f} s"
+        return (f"{self.total_run_s:.1f} s (the {self.derived_runs} team sizes taken from a whole-team scaling run "
+                "are timed inside that run, so they are not added again)")
 
     @property
     def wall(self) -> str:
@@ -183,7 +194,7 @@ def _at_a_glance(p: Parts) -> list[str]:
     L = ["## At a glance", ""]
     L.append(f"- {len(p.data.runs)} run files under `runs/` (" +
              ", ".join(f"{g}: {n}" for g, n in p.data.groups().items()) + "); the sum of their planning times is "
-             f"{p.total_run_s:.1f} s.")
+             f"{p.total_text}.")
     L += [_glance_authors(p), _glance_paper(p)]
     fails = [c for c in p.claims if c.holds is False]
     holds = [c for c in p.claims if c.holds]
@@ -274,7 +285,7 @@ def _notes(p: Parts) -> list[str]:
 def _timing(p: Parts) -> list[str]:
     scaling = p.tables["scaling"]
     return ["## Timing", "", f"- Wall time: {p.wall}.",
-            f"- Sum of the per-run planning times in the run files: {p.total_run_s:.1f} s.", "",
+            f"- Sum of the per-run planning times in the run files: {p.total_text}.", "",
             f"### Scaling ({scaling_label(p.data)})", "",
             scaling.markdown() if scaling.rows else f"Scaling: {NOT_RUN}.", "", scaling_note(p.data), "",
             "<details><summary>Per-run planning times (every group)</summary>", "", p.tables["timing"].markdown(), "",

@@ -47,11 +47,11 @@ __all__ = ["ALTITUDES", "FIXED_ALTITUDE", "PAYS_PCT", "REPRODUCE_STARTS", "varia
 ALTITUDES = (3.0, 5.0, 7.0)  # m: the levels the planner chooses from (issue 16)
 FIXED_ALTITUDE = 5.0  # m: the paper's flight altitude, every shipped scenario's
 PAYS_PCT = 0.5  # %: a start where altitude gains more than this counts as one where it pays
-#: Starts of each scenario the study runs inside ``reproduce`` (the first of those asked for): the
-#: reproduction's budget is 15 min cold on 2 cores and the study's variant runs cost about 2.4 times
-#: the paper's sequential runs (3 levels: about 3 times the views), so all 10 do not fit; ``study
-#: altitude`` runs every start by default.
-REPRODUCE_STARTS = 5
+#: Starts of each scenario the study runs inside ``reproduce`` (the first of those asked for): all
+#: 10, as issue 16 asks. The reproduction's budget is 15 min cold on 2 cores; with the scaling
+#: experiment taken from one whole-team run per start, a cold reproduce with all 10 fits (measured
+#: in docs/performance.md). ``study altitude`` runs every start by default too.
+REPRODUCE_STARTS = 10
 VARIANT_SUFFIX = "-altitudes"
 
 
