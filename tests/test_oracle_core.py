@@ -20,7 +20,8 @@ from greedy_perspectives import rewards
 from greedy_perspectives import scenario as scenario_mod
 from greedy_perspectives.camera import state_poses
 from greedy_perspectives.oracle import DensityOracle, RewardOracle, marginal_gain, view_reward
-from greedy_perspectives.oracle.core import CODE_FILES, _pose_key, _pose_keys, code_digest
+from greedy_perspectives.oracle.key import CODE_FILES, code_digest
+from greedy_perspectives.oracle.memo import _pose_key, _pose_keys
 from greedy_perspectives.render.programs import shader_digest
 
 from .oracle_world import TIMES, states_near_actors
@@ -342,13 +343,13 @@ def _package_copy(tmp_path):
 
 @pytest.mark.parametrize("name", CODE_FILES)
 def test_camera_key_changes_when_the_code_that_decides_the_answer_changes(split, tmp_path, monkeypatch, name):
-    from greedy_perspectives.oracle import core
+    from greedy_perspectives.oracle import key
 
     cam = split.robots[1].camera
     k0 = RewardOracle(split, cache_dir=False).camera_key(cam)
     root = _package_copy(tmp_path)
-    monkeypatch.setattr(core, "_package_root", lambda: root)
-    assert code_digest() == core.code_digest() and RewardOracle(split, cache_dir=False).camera_key(cam) == k0
+    monkeypatch.setattr(key, "_package_root", lambda: root)
+    assert code_digest() == key.code_digest() and RewardOracle(split, cache_dir=False).camera_key(cam) == k0
     with open(root / name, "a") as fh:
         fh.write("\n# a culling or renderer edit without a RENDERER_VERSION bump\n")
     assert RewardOracle(split, cache_dir=False).camera_key(cam) != k0
@@ -363,7 +364,8 @@ def test_code_files_cover_every_package_module_the_renderer_uses():
                 "render/programs.py",  # shader loading: the shader digest is in the key
                 "rewards.py", "oracle/protocol.py",  # reward maths on top of answers; the interface types
                 "oracle/store.py",  # the chunk file format: its own magic and header checks
-                "oracle/pool.py"}  # runs renderer.py's counts in a second process (test_oracle_pool.py: equal)
+                "oracle/pool.py",  # runs renderer.py's counts in a second process (test_oracle_pool.py: equal)
+                "oracle/key.py"}  # the cache key itself (CODE_FILES, code_digest): decides no answer
     root = Path(greedy_perspectives.__file__).parent
     for name in CODE_FILES:
         pkg = (root / name).parent

@@ -1,4 +1,4 @@
-"""Scenario values and the state/pose bounds (scenario/model.py): exact values, exact messages."""
+"""Scenario values (scenario/model.py) and the state/pose bounds (scenario/bounds.py): exact values, exact messages."""
 
 from __future__ import annotations
 
@@ -8,12 +8,7 @@ import numpy as np
 import pytest
 
 from greedy_perspectives import scenario as S
-from greedy_perspectives.scenario.model import (
-    DEFAULT_FAR,
-    DEFAULT_NEAR,
-    DEFAULT_RENDER_SCALE,
-    MAX_ABS_YAW,
-    MAX_ALTITUDE,
+from greedy_perspectives.scenario.bounds import (
     BoundsError,
     check_pose_array,
     check_poses,
@@ -21,6 +16,13 @@ from greedy_perspectives.scenario.model import (
     check_time_step,
     pose_bounds,
     state_bounds,
+)
+from greedy_perspectives.scenario.model import (
+    DEFAULT_FAR,
+    DEFAULT_NEAR,
+    DEFAULT_RENDER_SCALE,
+    MAX_ABS_YAW,
+    MAX_ALTITUDE,
 )
 
 

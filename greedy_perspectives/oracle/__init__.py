@@ -11,7 +11,9 @@ The reward maths is :mod:`greedy_perspectives.rewards`; :func:`view_reward` and
 """
 
 from ..rewards import marginal_gain, view_reward
-from .core import CACHE_ENV, RENDERER_VERSION, RewardOracle, _pose_key, _StateTable, default_cache_dir
+from .core import RewardOracle
+from .key import CACHE_ENV, RENDERER_VERSION, default_cache_dir
+from .memo import _pose_key, _StateTable
 from .protocol import INSIDE_MODES, DensityOracle, OracleStats
 from .store import COMPACT_AT, MAGIC, ChunkStore, read_chunk
 

@@ -41,8 +41,6 @@ import logging
 import os
 import time
 from collections import OrderedDict
-from importlib import resources
-from importlib.abc import Traversable
 from pathlib import Path
 
 import numpy as np
@@ -54,6 +52,8 @@ from ..render.programs import shader_digest
 from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
+from .key import CACHE_ENV, CODE_FILES, RENDERER_VERSION, code_digest, default_cache_dir
+from .memo import POSED_TABLES, _pose_keys, _PosedTable, _StateTable
 from .pool import RenderPool
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
@@ -61,77 +61,6 @@ from .store import COMPACT_AT, ChunkStore
 __all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION", "CODE_FILES", "code_digest"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
-
-CACHE_ENV = "GREEDY_PERSPECTIVES_CACHE"
-# Bump when the renderer's output changes without a shader change (part of the cache key).
-RENDERER_VERSION = "2"
-#: The package's Python sources that decide a density answer (camera matrices, the drawn
-#: geometry, CPU culling, the GL renderer and its readback, the count-to-density step in this
-#: file): their text is part of the cache key. Any edit of them, comments included, starts a new
-#: cache (conservative: a stale answer is worse than a re-render).
-CODE_FILES = ("camera.py", "geometry.py", "render/culling.py", "render/renderer.py", "oracle/core.py")
-
-
-def _package_root() -> Traversable:
-    """The installed package folder (tests point it at a copy)."""
-    return resources.files("greedy_perspectives")
-
-
-def code_digest() -> str:
-    """A SHA-256 hex digest of :data:`CODE_FILES` (path, then text, per file): part of the cache key."""
-    root = _package_root()
-    h = hashlib.sha256()
-    for name in CODE_FILES:
-        h.update(name.encode())
-        h.update(root.joinpath(name).read_bytes())
-    return h.hexdigest()
-#: In-memory tables of explicit actor poses kept per oracle (each is one predicted step; a
-#: 15-step run with an 8-step window needs about 120; least recently used beyond are dropped).
-POSED_TABLES = 4096
-
-
-def default_cache_dir() -> Path:
-    """``$GREEDY_PERSPECTIVES_CACHE``, else ``$XDG_CACHE_HOME/greedy-perspectives`` or ``~/.cache/...``."""
-    env = os.environ.get(CACHE_ENV)
-    if env:
-        return Path(env).expanduser()
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "greedy-perspectives"
-
-
-class _StateTable:
-    """Dense memo of one camera's answers for discrete states, plus a dict for continuous poses."""
-
-    def __init__(self, key: str, shape: tuple[int, int, int, int], n_faces: int):
-        self.key = key
-        self.values = np.zeros(shape + (n_faces,), dtype=np.float32)  # (T, nx, ny, K, F)
-        self.known = np.zeros(shape, dtype=bool)  # (T, nx, ny, K)
-        self.poses: dict[bytes, np.ndarray] = {}  # (t, x, y, z, yaw) float64 bytes -> (F,) float32
-        self.seen: set[str] = set()  # chunk files already loaded (or written) by this process
-
-
-class _PosedTable:
-    """Memo of one camera's answers with the actors at one explicit pose set (memory only)."""
-
-    def __init__(self, shape: tuple[int, int, int], n_faces: int):
-        self.index = np.full(shape, -1, dtype=np.int64)  # (nx, ny, K) row in values, -1 unknown
-        self.values = np.zeros((0, n_faces), dtype=np.float32)  # (n, F)
-        self.poses: dict[bytes, np.ndarray] = {}  # (x, y, z, yaw) float64 bytes -> (F,) float32
-
-
-def _pose_key(t: int, pose: np.ndarray) -> bytes:
-    """Memo key of a continuous pose: ``(t, x, y, z, yaw)`` as float64 bytes."""
-    return np.concatenate([[float(t)], np.asarray(pose, dtype=np.float64)]).tobytes()
-
-
-def _pose_keys(t: int, poses: np.ndarray) -> list[bytes]:
-    """:func:`_pose_key` of every row of ``poses (n, 4)`` at step ``t``, the same bytes, in one numpy
-    pass (one ``(n, 5) float64`` array viewed as n 40-byte records) instead of one call per pose."""
-    rows = np.empty((len(poses), 5), dtype=np.float64)
-    rows[:, 0] = float(t)
-    rows[:, 1:] = poses
-    return rows.view(np.dtype((np.void, rows.itemsize * 5))).ravel().tolist()
-
 
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.

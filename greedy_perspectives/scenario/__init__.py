@@ -24,8 +24,20 @@ helpers included) is importable from here.
 from __future__ import annotations
 
 from ..errors import ScenarioError  # noqa: F401  (was importable from the single module)
+from .bounds import (
+    Bound,
+    BoundsError,
+    check_actor_poses,
+    check_pose_array,
+    check_poses,
+    check_states,
+    check_time_step,
+    pose_bounds,
+    state_bounds,
+)
 from .catalog import PAPER_SCENARIOS, SCENARIO_FILE, resolve, shipped_names
 from .describe import describe, text_map
+from .heightmap import _height_map
 from .model import (
     _BOUND_TOL,
     DEFAULT_FAR,
@@ -36,8 +48,6 @@ from .model import (
     POSE_COLUMNS,
     STATE_COLUMNS,
     Actor,
-    Bound,
-    BoundsError,
     Box,
     Camera,
     Cylinder,
@@ -48,20 +58,12 @@ from .model import (
     Scenario,
     World,
     _readonly,
-    check_actor_poses,
-    check_pose_array,
-    check_poses,
-    check_states,
-    check_time_step,
-    pose_bounds,
     start_state_of,
-    state_bounds,
 )
 from .reader import (
     _ACTOR_KEYS,
     _CAMERA_KEYS,
     _FORMATION_KEYS,
-    _MISSING,
     _MOTION_KEYS,
     _PLANNER_KEYS,
     _ROBOT_KEYS,
@@ -70,24 +72,18 @@ from .reader import (
     _WORLD_KEYS,
     _actor,
     _camera,
-    _check_number,
-    _expected,
     _formation,
-    _height_map,
     _motion,
-    _Node,
-    _number_list,
     _planner,
     _robot,
     _shape,
-    _show,
     _starts,
-    _type_name,
     _world,
     from_dict,
     load,
 )
 from .starts import _check_starts, _csv_line, read_starts_csv
+from .yamlnode import _MISSING, _check_number, _expected, _Node, _number_list, _show, _type_name
 
 __all__ = [
     "Box",

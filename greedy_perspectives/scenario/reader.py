@@ -3,7 +3,8 @@
 :func:`load` resolves a path or a shipped name (:func:`~.catalog.resolve`), parses the YAML and
 hands the mapping to :func:`from_dict`, which validates it section by section and returns a frozen
 :class:`~.model.Scenario`. Relative files (the height map, the starts CSV) resolve against the
-scenario file's folder.
+scenario file's folder. The YAML layer (safe loading, typed getters with key paths) is
+:mod:`.yamlnode`, the height-map file :mod:`.heightmap`, the starts CSV :mod:`.starts`.
 
 Every problem is reported as one :class:`~greedy_perspectives.errors.ScenarioError` naming the
 file and the key path (``actors[1].trajectory: 14 poses, horizon is 15``). Unknown keys are
@@ -24,11 +25,8 @@ messages are cut short without being expanded (an aliased YAML value may be huge
 from __future__ import annotations
 
 import difflib
-import math
 import os
 import re
-import reprlib
-from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -38,6 +36,7 @@ import yaml
 
 from ..errors import ScenarioError
 from .catalog import resolve
+from .heightmap import HEIGHT_WHY, _height_map
 from .model import (
     DEFAULT_FAR,
     DEFAULT_NEAR,
@@ -69,181 +68,9 @@ from .model import (
     _readonly,
 )
 from .starts import _check_starts, _csv_line, read_starts_csv
+from .yamlnode import _check_number, _Node, _number_list, _show, _type_name, _UniqueKeyLoader
 
 __all__ = ["load", "from_dict"]
-
-# ----------------------------------------------------------------------------------------------
-# Validation helpers
-# ----------------------------------------------------------------------------------------------
-
-_MISSING = object()
-
-
-def _type_name(v: Any) -> str:
-    return type(v).__name__
-
-
-_REPR = reprlib.Repr()
-_REPR.maxlevel, _REPR.maxlist, _REPR.maxtuple, _REPR.maxdict = 3, 4, 4, 4
-_REPR.maxstring, _REPR.maxother = 50, 50
-
-
-def _show(v: Any) -> str:
-    """``v`` for a message, at most 60 characters; never expands more than a few levels and items
-    of it (``repr`` of an aliased YAML value, a "billion laughs", would take minutes and gigabytes)."""
-    text = _REPR.repr(v)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-MAX_YAML_DEPTH = 64  # levels of nested YAML collections: scenario files use 5; deeper would recurse in Python
-
-
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """``yaml.SafeLoader`` that refuses a key given twice in one mapping (YAML keeps the last) and
-    collections nested deeper than :data:`MAX_YAML_DEPTH` (stopped while composing, before the rest
-    of the file is read)."""
-
-    _depth = 0
-
-    def compose_node(self, parent: Any, index: Any) -> Any:
-        self._depth += 1
-        try:
-            if self._depth > MAX_YAML_DEPTH:
-                mark = self.peek_event().start_mark
-                raise yaml.composer.ComposerError(None, None, f"nested more than {MAX_YAML_DEPTH} levels deep "
-                                                              f"(MAX_YAML_DEPTH)", mark)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
-        seen: dict[Any, int] = {}
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            try:
-                first = seen.get(key)
-            except TypeError:  # an unhashable key: SafeLoader's own error follows
-                continue
-            if first is not None:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {_show(key)} (first at line {first}; YAML would keep only "
-                                f"the last)", key_node.start_mark)
-            seen[key] = key_node.start_mark.line + 1
-        return super().construct_mapping(node, deep=deep)
-
-
-class _Node:
-    """A mapping being read, with its key path for messages."""
-
-    def __init__(self, data: Any, path: str, file: str):
-        self.file = file
-        self.path = path
-        if not isinstance(data, Mapping):
-            raise ScenarioError(file, path or "(top level)",
-                                f"expected a mapping, got {_show(data)} ({_type_name(data)})")
-        self.data = data
-
-    def key(self, k: str) -> str:
-        return f"{self.path}.{k}" if self.path else k
-
-    def error(self, k: str, message: str) -> ScenarioError:
-        return ScenarioError(self.file, self.key(k), message)
-
-    def raw(self, k: str, default: Any = _MISSING, expected: str = "") -> Any:
-        if k not in self.data or self.data[k] is None:
-            if default is _MISSING:
-                raise self.error(k, f"missing ({expected})" if expected else "missing")
-            return default
-        return self.data[k]
-
-    def number(self, k: str, *, default: Any = _MISSING, minimum: float | None = None,
-               positive: bool = False, integer: bool = False, maximum: float | None = None,
-               why: str = "") -> Any:
-        """The number at ``k``; ``maximum`` (with ``why``, the named limit and its reason) bounds it."""
-        if default is not _MISSING and self.data.get(k) is None:
-            return default
-        v = self.raw(k, _MISSING, _expected(integer, minimum, positive))
-        v = _check_number(v, self.file, self.key(k), integer=integer, minimum=minimum, positive=positive)
-        if maximum is not None and v > maximum:
-            raise self.error(k, f"must be <= {maximum:g} ({why}), got {v if isinstance(v, int) else f'{v:g}'}")
-        return v
-
-    def boolean(self, k: str, default: Any = _MISSING) -> bool:
-        v = self.raw(k, default, "true or false")
-        if not isinstance(v, bool):
-            raise self.error(k, f"expected true or false, got {_show(v)} ({_type_name(v)})")
-        return v
-
-    def string(self, k: str, default: Any = _MISSING) -> str:
-        v = self.raw(k, default, "a string")
-        if not isinstance(v, str):
-            raise self.error(k, f"expected a string, got {_show(v)} ({_type_name(v)})")
-        return v
-
-    def child(self, k: str, default: Any = _MISSING) -> _Node | None:
-        v = self.raw(k, default, "a mapping")
-        if v is None:
-            return None
-        return _Node(v, self.key(k), self.file)
-
-    def section(self, k: str) -> _Node:
-        """The required mapping ``k`` (missing: the error of :meth:`child`)."""
-        node = self.child(k)
-        assert node is not None  # child() without a default raises for a missing key
-        return node
-
-    def items(self, k: str, expected: str) -> list[Any]:
-        v = self.raw(k, _MISSING, expected)
-        if not isinstance(v, list):
-            raise self.error(k, f"expected {expected}, got {_show(v)} ({_type_name(v)})")
-        return v
-
-    def check(self, allowed: Sequence[str]) -> None:
-        """Reject keys not in ``allowed``, with a did-you-mean suggestion (before anything is read,
-        so a misspelt required key is reported as misspelt, not as missing)."""
-        for k in self.data:
-            if k not in allowed:
-                name = str(k)
-                close = difflib.get_close_matches(name, list(allowed), n=1, cutoff=0.6)
-                hint = f" (did you mean '{close[0]}'?)" if close else f" (expected one of: {', '.join(allowed)})"
-                raise ScenarioError(self.file, self.key(name), f"unknown key{hint}")
-
-
-def _expected(integer: bool, minimum: float | None, positive: bool) -> str:
-    what = "an integer" if integer else "a number"
-    if positive:
-        return f"{what} > 0"
-    if minimum is not None:
-        return f"{what} >= {minimum:g}"
-    return what
-
-
-def _check_number(v: Any, file: str, key: str, *, integer: bool = False, minimum: float | None = None,
-                  positive: bool = False) -> Any:
-    expected = _expected(integer, minimum, positive)
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ScenarioError(file, key, f"expected {expected}, got {_show(v)} ({_type_name(v)})")
-    if isinstance(v, float) and not math.isfinite(v):
-        raise ScenarioError(file, key, f"must be finite, got {v}")
-    if integer:
-        if isinstance(v, float):
-            if not v.is_integer():
-                raise ScenarioError(file, key, f"expected {expected}, got {v}")
-            v = int(v)
-    else:
-        v = float(v)
-    if positive and not v > 0:
-        raise ScenarioError(file, key, f"must be > 0, got {v:g}")
-    if minimum is not None and v < minimum:
-        raise ScenarioError(file, key, f"must be >= {minimum:g}, got {v:g}")
-    return v
-
-
-def _number_list(v: Any, file: str, key: str, length: int, what: str) -> list[float]:
-    if not isinstance(v, (list, tuple)) or len(v) != length:
-        raise ScenarioError(file, key, f"expected {what} ({length} numbers), got {_show(v)}")
-    return [_check_number(x, file, f"{key}[{i}]") for i, x in enumerate(v)]
-
 
 # ----------------------------------------------------------------------------------------------
 # Sections
@@ -285,56 +112,6 @@ def _camera(node: _Node) -> Camera:
     return cam
 
 
-#: File signatures of formats people give as a height map, for the error that names the accepted one.
-_SIGNATURES = ((b"\x89PNG", "a PNG image"), (b"\xff\xd8\xff", "a JPEG image"), (b"II*\x00", "a TIFF image"),
-               (b"MM\x00*", "a TIFF image"), (b"PK\x03\x04", "a zip archive (.npz?)"))
-
-
-def _not_npy(path: Path, exc: Exception) -> str:
-    """The error for a height map that ``np.load`` cannot read: the accepted format, and what it is."""
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(8)
-    except OSError:
-        head = b""
-    what = next((name for sig, name in _SIGNATURES if head.startswith(sig)), None)
-    found = f"it is {what}" if what else f"numpy says: {str(exc).splitlines()[0][:120]}"
-    return (f"cannot read {path}: a height map must be a NumPy .npy file (np.save of a 2-D array of heights "
-            f"in m, no pickled objects); {found}")
-
-
-def _height_map(node: _Node, base: Path) -> tuple[np.ndarray, str]:
-    rel = node.string("height_map")
-    path = base / rel
-    key = node.key("height_map")
-    if not path.is_file():
-        raise ScenarioError(node.file, key, f"file not found: {path}")
-    try:
-        hm = np.load(path, allow_pickle=False)
-    except Exception as exc:  # numpy raises several types for unreadable files
-        raise ScenarioError(node.file, key, _not_npy(path, exc)) from None
-    if not isinstance(hm, np.ndarray) or hm.ndim != 2:
-        shape = getattr(hm, "shape", None)
-        raise ScenarioError(node.file, key, f"{path}: expected a 2-D array, got shape {shape}")
-    if hm.size == 0:
-        raise ScenarioError(node.file, key, f"{path}: the height map is empty")
-    if not np.issubdtype(hm.dtype, np.number) or np.issubdtype(hm.dtype, np.complexfloating):
-        raise ScenarioError(node.file, key, f"{path}: expected real numbers, got dtype {hm.dtype}")
-    hm = hm.astype(np.float64)
-    if not np.isfinite(hm).all():
-        i, j = np.argwhere(~np.isfinite(hm))[0]
-        raise ScenarioError(node.file, key, f"{path}: heights must be finite, cell [{i}, {j}] is {hm[i, j]}")
-    if (hm < 0).any():
-        i, j = np.argwhere(hm < 0)[0]
-        raise ScenarioError(node.file, key, f"{path}: heights must be >= 0, cell [{i}, {j}] is {hm[i, j]:g}")
-    if (hm > MAX_HEIGHT).any():
-        i, j = np.argwhere(hm > MAX_HEIGHT)[0]
-        raise ScenarioError(node.file, key, f"{path}: heights must be <= {MAX_HEIGHT:g} m ({_HEIGHT_WHY}), "
-                                            f"cell [{i}, {j}] is {hm[i, j]:g}")
-    return _readonly(hm), rel
-
-
-_HEIGHT_WHY = "MAX_HEIGHT: float32 geometry"
 _TRANSLATION_WHY = f"MAX_TRANSLATION_CELLS: {MAX_TRANSLATION_CELLS} cells of the grid, the successors of a state"
 
 
@@ -344,7 +121,7 @@ def _world(node: _Node, base: Path) -> World:
     world = World(
         height_map=hm,
         grid_size=node.number("grid_size", default=1.0, positive=True),
-        flight_altitude=node.number("flight_altitude", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
+        flight_altitude=node.number("flight_altitude", positive=True, maximum=MAX_HEIGHT, why=HEIGHT_WHY),
         time_step=node.number("time_step", positive=True),
         horizon=node.number("horizon", minimum=1, integer=True, maximum=MAX_HORIZON,
                             why="MAX_HORIZON: one actor pose per step; memo and plans grow with it"),
@@ -395,7 +172,7 @@ def _altitudes(node: _Node, flight_altitude: float) -> tuple[float, ...]:
     alts = [_check_number(v, node.file, f"{key}[{i}]", positive=True) for i, v in enumerate(raw)]
     for i, z in enumerate(alts):
         if z > MAX_HEIGHT:
-            raise ScenarioError(node.file, f"{key}[{i}]", f"must be <= {MAX_HEIGHT:g} ({_HEIGHT_WHY}), got {z:g}")
+            raise ScenarioError(node.file, f"{key}[{i}]", f"must be <= {MAX_HEIGHT:g} ({HEIGHT_WHY}), got {z:g}")
         if i and not z > alts[i - 1]:
             raise ScenarioError(node.file, f"{key}[{i}]", f"altitudes must be strictly increasing, got {z:g} "
                                                           f"after {alts[i - 1]:g}")
@@ -413,10 +190,10 @@ def _shape(node: _Node) -> Box | Cylinder:
     node.check(_SHAPE_KEYS[kind])
     if kind == "box":
         shape: Box | Cylinder = Box(node.number("width", positive=True), node.number("length", positive=True),
-                                    node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY))
+                                    node.number("height", positive=True, maximum=MAX_HEIGHT, why=HEIGHT_WHY))
     else:
         shape = Cylinder(node.number("radius", positive=True),
-                         node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
+                         node.number("height", positive=True, maximum=MAX_HEIGHT, why=HEIGHT_WHY),
                          node.number("sides", minimum=3, integer=True, maximum=MAX_CYLINDER_SIDES,
                                      why="MAX_CYLINDER_SIDES: one reward face each"))
     return shape
@@ -472,7 +249,7 @@ def _formation(node: _Node | None) -> FormationSettings | None:
         robots_per_actor=node.number("robots_per_actor", minimum=1, integer=True, maximum=MAX_ROBOTS_PER_ACTOR,
                                      why="MAX_ROBOTS_PER_ACTOR: one camera and one render each"),
         radius=node.number("radius", positive=True),
-        height=node.number("height", positive=True, maximum=MAX_HEIGHT, why=_HEIGHT_WHY),
+        height=node.number("height", positive=True, maximum=MAX_HEIGHT, why=HEIGHT_WHY),
         orientations=node.number("orientations", default=8, minimum=1, integer=True, maximum=MAX_ORIENTATIONS,
                                  why="MAX_ORIENTATIONS: one render batch each"),
         camera=_camera(node.section("camera")),

@@ -5,7 +5,7 @@ order: every group's rows one after another, then the query objects. :func:`grou
 :func:`query_parts` split them into :class:`Part` s of one camera and kind (and one time step for
 poses, since ``densities_at`` takes one ``t``), each remembering which answer rows it fills.
 
-Ranges are checked here, vectorised, with the scenario's bounds (``scenario.model.check_states`` /
+Ranges are checked here, vectorised, with the scenario's bounds (``scenario.bounds.check_states`` /
 ``check_poses``, their one home): states on the map, a valid heading and a step of the horizon;
 poses finite, on the map's extent, ``0 <= z <= MAX_ALTITUDE``, ``|yaw| <= MAX_ABS_YAW`` and an
 integral step of the horizon. The *first* bad entry (a non-finite value first, row-major; else
@@ -23,7 +23,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ..scenario import Camera, Scenario, model
+from ..scenario import Camera, Scenario, bounds
 from ..scenario.model import POSE_COLUMNS, STATE_COLUMNS
 from ..wire import WireError, decode_array
 from .limits import MAX_QUERIES
@@ -82,8 +82,8 @@ def check_states(sc: Scenario, rows: np.ndarray, field_of: FieldOf) -> None:
     """Raise 422 naming the first entry of ``rows (n, 4)`` integer x, y, heading, t off the map,
     not a heading, or out of the horizon (the scenario's bounds, first column then first row)."""
     try:
-        model.check_states(sc, rows)
-    except model.BoundsError as exc:
+        bounds.check_states(sc, rows)
+    except bounds.BoundsError as exc:
         raise RequestError(422, field_of(exc.row, exc.column), exc.detail) from None
 
 
@@ -91,18 +91,18 @@ def check_poses(sc: Scenario, rows: np.ndarray, field_of: FieldOf) -> None:
     """Raise 422 naming the first entry of ``rows (n, 5)`` x, y, z, yaw, t (m, m, m, rad, step)
     that is not finite, whose t is not an integer, or that is outside the scenario's pose box."""
     try:
-        model.check_poses(sc, rows)
-    except model.BoundsError as exc:
+        bounds.check_poses(sc, rows)
+    except bounds.BoundsError as exc:
         raise RequestError(422, field_of(exc.row, exc.column), exc.detail) from None
 
 
 def check_actors(sc: Scenario, actors: Any, where: str) -> np.ndarray:
-    """A group's ``actors`` as ``(n_actors, 3) float64`` (:func:`model.check_actor_poses`); 422
+    """A group's ``actors`` as ``(n_actors, 3) float64`` (:func:`bounds.check_actor_poses`); 422
     naming ``<where>.actors`` for a wrong shape or ``<where>.actors[i][c]`` for a bad entry."""
     try:
         arr = np.array(actors, dtype=np.float64)
-        return model.check_actor_poses(sc, arr)
-    except model.BoundsError as exc:
+        return bounds.check_actor_poses(sc, arr)
+    except bounds.BoundsError as exc:
         raise RequestError(422, f"{where}.actors[{exc.row}][{exc.column}]", exc.detail) from None
     except ValueError as exc:
         raise RequestError(422, f"{where}.actors", str(exc)) from None
