@@ -26,7 +26,7 @@ test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cor
 	$(BIN)/python -m pytest
 
 MUTANTS ?= "greedy_perspectives.camera*" "greedy_perspectives.rewards*" "greedy_perspectives.mdp*" \
-	"greedy_perspectives.metrics*" "greedy_perspectives.oracle.core*camera_key*" "greedy_perspectives.oracle.core*code_digest*"
+	"greedy_perspectives.metrics*" "greedy_perspectives.oracle.core*camera_key*" "greedy_perspectives.oracle.key*code_digest*"
 
 mutation: $(STAMP) ## Mutation testing (mutmut, [tool.mutmut] in pyproject.toml): camera, mdp, metrics, rewards and the cache key with their fast tests (MUTANTS= narrows)
 	$(BIN)/python -m pip install -q mutmut
