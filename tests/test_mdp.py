@@ -549,3 +549,33 @@ def test_the_no_feasible_trajectory_message_names_the_horizon_and_the_start():
         mdp.solve(space, np.zeros((T, 6, 6, 8)))
     assert str(err.value) == ("no feasible trajectory of 3 steps from the start state (1, 1, 0) "
                               "(every continuation is blocked or reserved)")
+
+
+@pytest.mark.parametrize("start", [(0, 0, 0), (6, 0, 7), (0, 3, 0), (6, 3, 7)])
+def test_a_start_on_any_edge_cell_of_a_non_square_map_is_accepted(start):
+    # found by mutation testing (make mutation): `1 <= sx`, `0 < sy` and friends survived, since no
+    # test started on row or column 0, nor with the last heading
+    space = mdp.build(make_world(nx=7, ny=4, horizon=2), make_motion(8), start)
+    assert space.start == start and space.reachable[(0,) + start]
+
+
+@pytest.mark.parametrize("start, message", [
+    ((-1, 0, 0), "start cell (-1, 0) is off the map (x in 0..6, y in 0..3)"),
+    ((7, 0, 0), "start cell (7, 0) is off the map (x in 0..6, y in 0..3)"),
+    ((0, 4, 0), "start cell (0, 4) is off the map (x in 0..6, y in 0..3)"),
+    ((0, -1, 0), "start cell (0, -1) is off the map (x in 0..6, y in 0..3)"),
+    ((1, 1, 8), "start heading 8 out of range 0..7"),
+])
+def test_a_bad_start_is_named_with_the_ranges_it_must_keep(start, message):
+    # found by mutation testing: `sy <= ny` and off-by-one ranges in the messages survived
+    with pytest.raises(ValueError) as err:
+        mdp.build(make_world(nx=7, ny=4, horizon=2), make_motion(8), start)
+    assert str(err.value) == message
+
+
+@pytest.mark.parametrize("horizon", [True, 2.0, 2.5, "3"])
+def test_a_horizon_that_is_not_an_integer_is_named(horizon):
+    # found by mutation testing: `isinstance(T, bool) and ...` and a message-free error survived
+    with pytest.raises(ValueError) as err:
+        mdp.build(make_world(horizon=4), make_motion(8), (1, 1, 0), horizon=horizon)
+    assert str(err.value) == f"horizon must be an integer, got {horizon!r}"
