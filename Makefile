@@ -22,7 +22,7 @@ lint: $(STAMP) ## ruff (style, imports, bugbear) and mypy (types), as configured
 	$(BIN)/ruff check greedy_perspectives tests
 	$(BIN)/mypy greedy_perspectives
 
-test: $(STAMP) ## Run the test suite (real EGL rendering; a few minutes on 2 cores)
+test: $(STAMP) ## Run the test suite (real EGL rendering; about 15 minutes on 2 cores)
 	$(BIN)/python -m pytest
 
 MUTANTS ?= "greedy_perspectives.camera*" "greedy_perspectives.rewards*" "greedy_perspectives.mdp*" \

@@ -16,8 +16,8 @@ from greedy_perspectives.cli import cli
 
 COMMANDS = ([], ["scenario"], ["scenario", "show"], ["scenario", "validate"], ["doctor"], ["render"], ["plan"],
             ["sweep"], ["reproduce"], ["serve"], ["bench"], ["bench", "render"], ["bench", "plan"],
-            ["bench", "service"], ["bench", "all"], ["bench", "altitude"], ["study"], ["study", "exact"],
-            ["study", "altitude"])
+            ["bench", "service"], ["bench", "all"], ["bench", "altitude"], ["bench", "executors"], ["study"],
+            ["study", "exact"], ["study", "altitude"])
 
 
 def run(*args):

@@ -7,8 +7,8 @@ from greedy_perspectives.runs.tasks import Task
 
 
 def test_workers_keep_to_their_scenario_and_spread_over_scenarios():
-    """Two workers on two scenarios render each scenario's views once (measured in
-    docs/scaling.md: as many oracle misses as one worker)."""
+    """Two workers on two scenarios render each scenario's views once while both have runs left
+    (docs/scaling.md's *rendered* column, written by ``bench executors``, measures the effect)."""
     tasks = [Task("split", "sequential", k) for k in range(3)] + [Task("merge", "sequential", k) for k in range(2)]
     q = WorkQueue(tasks)
     got = [(w, q.take(w)) for w in ("a", "b", "a", "b", "a")]

@@ -9,6 +9,8 @@ benchmark returns a JSON-ready ``dict``; its keys are part of the interface (``b
 - :func:`bench_altitude` (:mod:`.altitude`): three altitude levels against one, cold;
 - :func:`bench_service` (:mod:`.service`): the HTTP service against the in-process oracle;
 - :func:`bench_replan` (:mod:`.replan`): receding-horizon replan latency, cold cache;
+- :func:`~.executors.bench_executors` (:mod:`.executors`): a sweep with 1 and 2 workers, local and
+  Ray (``bench executors``, the table of docs/scaling.md; not part of ``bench all``: minutes);
 - :func:`self_test` (:mod:`.selftest`): ``doctor``'s throughput and exactness check;
 - :func:`machine_info` (:mod:`.common`): what the numbers were measured on.
 """

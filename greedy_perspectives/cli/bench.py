@@ -1,4 +1,5 @@
-"""``bench render|plan|service|replan|all``: the benchmarks of :mod:`greedy_perspectives.bench`, as JSON.
+"""``bench render|plan|altitude|service|replan|executors|all``: the benchmarks of
+:mod:`greedy_perspectives.bench`, as JSON.
 
 Each command calls one benchmark function with the top-level ``--gl`` backend, prints a readable
 summary (or the JSON with ``--json``) and with ``-o`` also writes the JSON; progress goes to the
@@ -177,6 +178,37 @@ def bench_replan_cmd(cases: tuple[str, ...], as_json: bool, output: str | None) 
     if not as_json:
         for line in _replan_lines(res):
             click.echo(line)
+
+
+@bench.command("executors")
+@click.option("--rounds", default=2, show_default=True, type=click.IntRange(min=1))
+@click.option("--executor", "executors", multiple=True, type=click.Choice(["local", "ray"]), default=("local", "ray"),
+              show_default=True, help="Executors to compare (repeat the option).")
+@click.option("--scenario", "names", multiple=True, default=("split", "merge", "corridor", "forest"),
+              show_default=True)
+@click.option("--doc", type=click.Path(dir_okay=False, exists=True), default=None,
+              help="Write the table between the markers of this file (docs/scaling.md).")
+@click.option("--json", "as_json", is_flag=True, help="Print the JSON record.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False), default=None, help="Also write the JSON here.")
+@input_errors(doc="--doc", rounds="--rounds")
+def bench_executors_cmd(rounds: int, executors: tuple[str, ...], names: tuple[str, ...], doc: str | None,
+                        as_json: bool, output: str | None) -> None:
+    """One sweep with 1 and 2 workers, local and Ray, cold and warm: wall, work, views rendered."""
+    from pathlib import Path
+
+    from ..bench.executors import bench_executors, executors_table, splice
+    from ..files import write_text_atomic
+
+    if doc:  # refuse a file without markers before minutes of sweeps
+        splice(Path(doc).read_text(), "", doc)
+    res = bench_executors(tuple(names), rounds=rounds, executors=executors, backend=options().gl,
+                          progress=None if as_json else log.info)
+    _emit(res, as_json, output)
+    table = executors_table(res)
+    if doc:
+        write_text_atomic(doc, splice(Path(doc).read_text(), table, doc))
+    if not as_json:
+        click.echo(table)
 
 
 @bench.command("all")
