@@ -44,7 +44,12 @@ def runs_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def viewer(runs_dir):
     """``(url, port)`` of a ``view`` process serving the two runs; stopped afterwards."""
-    proc = subprocess.Popen([sys.executable, "-m", "greedy_perspectives", "view", str(runs_dir)],
+    yield from view_process(runs_dir)
+
+
+def view_process(folder: Path):
+    """Start ``view FOLDER``, yield ``(url, port)``, then stop it (SIGTERM must end it cleanly)."""
+    proc = subprocess.Popen([sys.executable, "-m", "greedy_perspectives", "view", str(folder)],
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
     found: list[str] = []
     lines: list[str] = []
@@ -387,3 +392,30 @@ def test_serve_viewer_shows_an_uploaded_run(runs_dir, tmp_path):
         proc.terminate()
         proc.wait(60)
         stop(proc)
+
+
+def test_an_altitude_run_puts_each_drone_at_its_level_at_every_step(tmp_path):
+    """A plan over altitude levels (Split with ``motion.altitudes: [3, 5, 7]``): the page draws each
+    drone at its pose's z, step by step, so an altitude plan is seen as flown (issue 14: the run
+    file carries what the page needs)."""
+    from greedy_perspectives.runs.study_altitude import variant_scenario
+
+    spec = variant_scenario("split", tmp_path / "scenario")
+    rec = plan_into(tmp_path / "runs", str(spec), "sequential", 0)
+    assert len({p[2] for tr in rec["trajectories"] for p in tr["poses"]}) > 1  # it changes level
+    gen = view_process(tmp_path / "runs")
+    url, _ = next(gen)
+    drv = chromium()
+    try:
+        drv.get(url)
+        wait_for(drv, "return window.viewerState && window.viewerState.ready", 120)
+        horizon = len(rec["trajectories"][0]["poses"])
+        for t in range(horizon):
+            go_to(drv, t)
+            (run,) = state(drv)["runs"]
+            for d, traj in zip(run["drones"], rec["trajectories"], strict=True):
+                np.testing.assert_allclose(d["position"], traj["poses"][t][:3], atol=1e-5)
+        assert state(drv)["errors"] == [] and [e for e in drv.get_log("browser") if e["level"] == "SEVERE"] == []
+    finally:
+        drv.quit()
+        next(gen, None)
