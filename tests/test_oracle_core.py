@@ -361,6 +361,7 @@ def test_code_files_cover_every_package_module_the_renderer_uses():
 
     excluded = {"scenario",  # Camera/World values: their numbers are in the key (camera, geometry digest)
                 "render/context.py", "render/palette.py",  # GL context creation; colours of images only
+                "render/images.py",  # first-person colour images: never part of a density answer
                 "render/programs.py",  # shader loading: the shader digest is in the key
                 "rewards.py", "oracle/protocol.py",  # reward maths on top of answers; the interface types
                 "oracle/store.py",  # the chunk file format: its own magic and header checks

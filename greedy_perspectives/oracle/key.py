@@ -24,7 +24,7 @@ RENDERER_VERSION = "2"
 #: oracle/core.py, the memo's pose keys): their text is part of the cache key. Any edit of them,
 #: comments included, starts a new cache (conservative: a stale answer is worse than a re-render).
 CODE_FILES = ("camera.py", "geometry.py", "render/culling.py", "render/renderer.py", "render/targets.py",
-              "oracle/core.py", "oracle/memo.py")
+              "render/reduce.py", "oracle/core.py", "oracle/memo.py")
 
 
 def _package_root() -> Traversable:

@@ -15,7 +15,9 @@ Two paths give identical counts (``tests/test_renderer.py`` checks it on every p
   projection, with map boxes outside it or behind the actors and box faces turned away from the
   eye skipped in the geometry shader, and only that rectangle is reduced, either by reading it
   back and counting with numpy (``reduction="readback"``, the default: fastest on llvmpipe) or by
-  a compute shader adding into a storage buffer (``reduction="compute"``).
+  a compute shader adding into a storage buffer (``reduction="compute"``); both are :mod:`.reduce`.
+
+First-person colour images (:meth:`Renderer.image`) are drawn by :mod:`.images` in the same context.
 
 Depth ties (the stated rule): **an actor face wins a depth tie against the map.** Where an actor
 face and a map face are coplanar (Large: 2.5 m cells that 2.5 m actors overlap at t = 3 and 4,
@@ -41,8 +43,10 @@ from ..geometry import SceneGeometry
 from ..scenario import Camera
 from .context import GLContext, create_context
 from .culling import cull_views, disjoint_cover, hidden_actors, occluder_boxes, relevant_cells
+from .images import ImagePainter
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
+from .reduce import Readback, reduce_compute
 from .targets import _Target, _ViewTable
 
 __all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCTIONS", "ACTOR_COLORS",
@@ -66,11 +70,6 @@ def near_reach(camera: Camera) -> float:
     a point of the view frustum closer than this to the eye may be clipped by the near plane."""
     tx, ty = camera.width / (2.0 * camera.focal), camera.height / (2.0 * camera.focal)
     return camera.near * math.sqrt(1.0 + tx * tx + ty * ty) * 1.01 + 1e-4
-
-
-def _triangle_normals(tris: np.ndarray) -> np.ndarray:
-    n = np.cross(tris[..., 1, :] - tris[..., 0, :], tris[..., 2, :] - tris[..., 0, :])
-    return n / np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
 
 
 def _current(method):
@@ -105,7 +104,7 @@ class Renderer:
         self.occlusion_test = occlusion_test
         self._objects: list = []
         self._targets: dict[tuple[int, int], _Target] = {}
-        self._color_targets: dict[tuple[int, int], tuple] = {}
+        self._readback = Readback()
         self._gl: GLContext | None = create_context(backend)
         self.ctx = self._gl.ctx
         try:
@@ -126,28 +125,18 @@ class Renderer:
         # IDs are view base + face + 1 over a whole batch (see _ViewTable): 32-bit
         self._id_dtype = "u4"
         src = {n: shader_source(n) for n in SHADER_FILES if n != "count.comp"}
-        color = ("COLOR",)
         self.map_prog = self._keep(ctx.program(vertex_shader=src["map.vert"], geometry_shader=src["map.geom"],
                                                fragment_shader=src["id.frag"]))
         self.actor_prog = self._keep(ctx.program(vertex_shader=src["actor.vert"], fragment_shader=src["id.frag"]))
-        self.map_color = self._keep(ctx.program(vertex_shader=src["map.vert"],
-                                                geometry_shader=shader_source("map.geom", color),
-                                                fragment_shader=src["color.frag"]))
-        self.actor_color = self._keep(ctx.program(vertex_shader=shader_source("actor.vert", color),
-                                                  fragment_shader=src["color.frag"]))
         self.table = _ViewTable(ctx)
-        for prog in (self.map_prog, self.actor_prog, self.map_color, self.actor_color):
+        for prog in (self.map_prog, self.actor_prog):
             prog["views"].value = 0
-        for prog in (self.map_prog, self.map_color):
-            prog["grid"].value = geo.grid_size
-        self.map_color["max_height"].value = float(max(geo.height_map.max(), 1e-6))
-        self.map_color["cull"].value = 0
+        self.map_prog["grid"].value = geo.grid_size
 
         self.n_cells = len(geo.cells)
         cells = geo.cells if self.n_cells else np.zeros((1, 3), np.float32)
         cell_buf = self._keep(ctx.buffer(np.ascontiguousarray(cells, dtype="f4").tobytes()))
         self.map_vao = self._keep(ctx.vertex_array(self.map_prog, [(cell_buf, "3f", "in_cell")]))
-        self.map_color_vao = self._keep(ctx.vertex_array(self.map_color, [(cell_buf, "3f", "in_cell")]))
         # the planning path draws, per eye position, only the cells that may occlude an actor
         self._cell_index = self._keep(ctx.buffer(reserve=4 * max(self.n_cells, 1)))
         self.map_subset_vao = self._keep(ctx.vertex_array(self.map_prog, [(cell_buf, "3f", "in_cell")],
@@ -162,23 +151,8 @@ class Renderer:
         pos = self._keep(ctx.buffer(np.ascontiguousarray(tris, dtype="f4").tobytes()))
         ids = np.repeat(geo.triangle_face + 1, 3).astype("u4")
         id_buf = self._keep(ctx.buffer(np.tile(ids, geo.horizon).tobytes()))
-        # per-vertex colour and flat normal, only for rendered images
-        face_color = ACTOR_COLORS[geo.face_actor % len(ACTOR_COLORS)]
-        col = np.repeat(face_color[geo.triangle_face], 3, axis=0).astype("f4")
-        col_buf = self._keep(ctx.buffer(np.tile(col, (geo.horizon, 1)).tobytes()))
-        nrm = np.repeat(_triangle_normals(tris.astype(np.float64)), 3, axis=1).astype("f4")
-        nrm_buf = self._keep(ctx.buffer(np.ascontiguousarray(nrm).tobytes()))
         self.actor_vao = self._keep(ctx.vertex_array(self.actor_prog, [(pos, "3f", "in_pos"), (id_buf, "u", "in_id")]))
-        self.actor_color_vao = self._keep(ctx.vertex_array(
-            self.actor_color, [(pos, "3f", "in_pos"), (col_buf, "3f", "in_color"), (nrm_buf, "3f", "in_normal")]))
-        # images only: a ground plane under the map (it never occludes an actor, so counting skips it)
-        gx, gy = geo.height_map.shape[0] * geo.grid_size, geo.height_map.shape[1] * geo.grid_size
-        ground = np.array([[0, 0, 0], [gx, 0, 0], [gx, gy, 0], [0, 0, 0], [gx, gy, 0], [0, gy, 0]], dtype="f4")
-        g_pos = self._keep(ctx.buffer(ground.tobytes()))
-        g_col = self._keep(ctx.buffer(np.tile(np.array([0.62, 0.68, 0.52], "f4"), (6, 1)).tobytes()))
-        g_nrm = self._keep(ctx.buffer(np.tile(np.array([0.0, 0.0, 1.0], "f4"), (6, 1)).tobytes()))
-        self.ground_vao = self._keep(ctx.vertex_array(
-            self.actor_color, [(g_pos, "3f", "in_pos"), (g_col, "3f", "in_color"), (g_nrm, "3f", "in_normal")]))
+        self.images = ImagePainter(ctx, geo, cell_buf, pos, self._keep)  # first-person colour views only
 
         self._count_prog = None
         if self.reduction == "compute":
@@ -205,11 +179,8 @@ class Renderer:
         for t in self._targets.values():
             t.release()
         self._targets.clear()
-        for fbo, objs in self._color_targets.values():
-            fbo.release()
-            for o in objs:
-                o.release()
-        self._color_targets.clear()
+        if hasattr(self, "images"):
+            self.images.release()
         if hasattr(self, "table"):
             self.table.release()
         for obj in reversed(self._objects):
@@ -408,10 +379,15 @@ class Renderer:
             for rect in disjoint_cover(actor_rects[k][shown[k]]):
                 units.append((k, rect))
         target.fbo.use()
+
+        def draw(k: int, rect: tuple[int, int, int, int]) -> None:
+            self._draw_view(target, k, rect, first, count, t)
+
         if self.reduction == "compute":
-            counts = self._reduce_compute(target, len(idx), units, first, count, t)
+            assert isinstance(target.color, moderngl.Texture) and self._count_prog is not None
+            counts = reduce_compute(self.ctx, self._count_prog, target.color, len(idx), self.n_faces + 1, units, draw)
         else:
-            counts = self._reduce_readback(target, len(idx), units, first, count, t)
+            counts = self._readback(target.fbo, len(idx), self.n_faces + 1, units, draw)
         self.ctx.scissor = None
         out[idx] = counts[:, 1:]
         return out
@@ -423,51 +399,6 @@ class Renderer:
             self.map_prog["view"].value = k
             self.map_subset_vao.render(moderngl.POINTS, vertices=int(count[k]), first=int(first[k]))
         self._draw_actors(k, t)
-
-    HOST_PIXELS = 1 << 22  # read-back buffer: 4 Mpx (16 MB) before a bincount flush
-
-    def _reduce_readback(self, target: _Target, n_views: int, units, first, count, t: int) -> np.ndarray:
-        """Read back each pass's rectangle into one host buffer; one bincount over it gives the
-        (view, face) counts because the IDs carry their view's base."""
-        nf1 = self.n_faces + 1
-        total = np.zeros(n_views * nf1, dtype=np.int64)
-        biggest = max(r[2] * r[3] for _, r in units)
-        host = getattr(self, "_host", None)
-        if host is None or len(host) < biggest:
-            host = self._host = np.empty(max(self.HOST_PIXELS, biggest), dtype=np.uint32)
-        fill = 0
-        for k, rect in units:
-            area = rect[2] * rect[3]
-            if fill + area > len(host):
-                total += np.bincount(host[:fill], minlength=n_views * nf1)
-                fill = 0
-            self._draw_view(target, k, rect, first, count, t)
-            target.fbo.read_into(host, viewport=rect, components=1, dtype="u4", write_offset=fill * 4)
-            fill += area
-        if fill:
-            total += np.bincount(host[:fill], minlength=n_views * nf1)
-        return total.reshape(n_views, nf1)
-
-    def _reduce_compute(self, target: _Target, n_views: int, units, first, count, t: int) -> np.ndarray:
-        """Add each pass's rectangle into a storage buffer with a compute shader; read it once."""
-        nf1 = self.n_faces + 1
-        ctx = self.ctx
-        ssbo = ctx.buffer(reserve=n_views * nf1 * 4)
-        try:
-            ssbo.clear()
-            assert isinstance(target.color, moderngl.Texture) and self._count_prog is not None
-            target.color.bind_to_image(0, read=True, write=False)
-            ssbo.bind_to_storage_buffer(1)
-            prog = self._count_prog
-            for k, rect in units:
-                self._draw_view(target, k, rect, first, count, t)
-                prog["rect"].value = rect
-                prog.run(group_x=math.ceil(rect[2] / 16), group_y=math.ceil(rect[3] / 16))
-                ctx.memory_barrier()
-            ctx.finish()
-            return np.frombuffer(ssbo.read(), dtype=np.uint32).reshape(n_views, nf1).astype(np.int64)
-        finally:
-            ssbo.release()
 
     # -- images ---------------------------------------------------------------------------------
 
@@ -501,28 +432,4 @@ class Renderer:
         """``(height, width, 3) uint8`` colour first-person view: actors coloured per actor with
         face shading, the map shaded by height, sky blue; top row first."""
         self._single_view(camera, pose, t)
-        size = size or camera.render_size
-        entry = self._color_targets.get(size)
-        if entry is None:
-            tex = self.ctx.texture(size, 4)
-            depth = self.ctx.depth_renderbuffer(size)
-            fbo = self.ctx.framebuffer(color_attachments=[tex], depth_attachment=depth)
-            entry = (fbo, (tex, depth))
-            self._color_targets[size] = entry
-        fbo = entry[0]
-        fbo.use()
-        fbo.clear(0.62, 0.78, 0.92, 1.0, depth=1.0)
-        self.actor_color["view"].value = 0
-        self.ground_vao.render(moderngl.TRIANGLES)
-        if self.n_cells:
-            self.map_color["view"].value = 0
-            self.map_color_vao.render(moderngl.POINTS, vertices=self.n_cells)
-        self.actor_color["view"].value = 0
-        self.ctx.enable(moderngl.CULL_FACE)
-        self.ctx.polygon_offset = ACTOR_DEPTH_OFFSET  # actors win depth ties, as in the counts
-        self.actor_color_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices,
-                                    first=t * self.n_actor_vertices)
-        self.ctx.polygon_offset = (0.0, 0.0)
-        self.ctx.disable(moderngl.CULL_FACE)
-        data = np.frombuffer(fbo.read(components=3), dtype=np.uint8).reshape(size[1], size[0], 3)
-        return data[::-1].copy()
+        return self.images.paint(t, size or camera.render_size, ACTOR_DEPTH_OFFSET)  # ties as in the counts

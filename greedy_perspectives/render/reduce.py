@@ -1,0 +1,75 @@
+"""The planning path's two reductions: per-(view, face) pixel counts from a batch's scissored passes.
+
+A batch's passes are ``units``: ``(k, rect)`` with view index ``k`` and ``rect = (x, y, w, h)`` px
+in the bound ID target; ``draw(k, rect)`` clears that rectangle and draws view ``k`` into it. The
+ID of a pixel is the view's base plus face + 1 (``_ViewTable``), so a whole batch reduces at once.
+Both return ``(n_views, n_faces + 1) int64`` counts, column 0 the pixels no face covers, and give
+the same numbers (tests/test_renderer.py):
+
+- :class:`Readback` (``reduction="readback"``, the default: fastest on llvmpipe) reads each
+  rectangle into one host buffer and counts it with one ``np.bincount`` per :data:`HOST_PIXELS`;
+- :func:`reduce_compute` (``reduction="compute"``, OpenGL 4.3) adds each rectangle into a storage
+  buffer with a compute shader and reads it once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import moderngl
+import numpy as np
+
+__all__ = ["HOST_PIXELS", "Readback", "reduce_compute"]
+
+HOST_PIXELS = 1 << 22  # pixels: the read-back buffer (4 Mpx, 16 MB) before a bincount flush
+
+Rect = tuple[int, int, int, int]  # x, y, width, height px
+Unit = tuple[int, Rect]  # (view, rect)
+Draw = Callable[[int, Rect], None]  # draw(view, rect): clear rect and draw that view's pass into it
+
+
+class Readback:
+    """The read-back reduction, with its host buffer kept between batches (grown when a rectangle
+    is bigger than :data:`HOST_PIXELS`)."""
+
+    def __init__(self) -> None:
+        self.host = np.empty(0, dtype=np.uint32)
+
+    def __call__(self, fbo: moderngl.Framebuffer, n_views: int, nf1: int, units: Sequence[Unit],
+                 draw: Draw) -> np.ndarray:
+        total = np.zeros(n_views * nf1, dtype=np.int64)
+        biggest = max(r[2] * r[3] for _, r in units)
+        if len(self.host) < biggest:
+            self.host = np.empty(max(HOST_PIXELS, biggest), dtype=np.uint32)
+        host, fill = self.host, 0
+        for k, rect in units:
+            area = rect[2] * rect[3]
+            if fill + area > len(host):
+                total += np.bincount(host[:fill], minlength=n_views * nf1)
+                fill = 0
+            draw(k, rect)
+            fbo.read_into(host, viewport=rect, components=1, dtype="u4", write_offset=fill * 4)
+            fill += area
+        if fill:
+            total += np.bincount(host[:fill], minlength=n_views * nf1)
+        return total.reshape(n_views, nf1)
+
+
+def reduce_compute(ctx: moderngl.Context, prog: moderngl.ComputeShader, color: moderngl.Texture, n_views: int,
+                   nf1: int, units: Sequence[Unit], draw: Draw) -> np.ndarray:
+    """The compute-shader reduction over the ID texture ``color`` (``shaders/count.comp``)."""
+    ssbo = ctx.buffer(reserve=n_views * nf1 * 4)
+    try:
+        ssbo.clear()
+        color.bind_to_image(0, read=True, write=False)
+        ssbo.bind_to_storage_buffer(1)
+        for k, rect in units:
+            draw(k, rect)
+            prog["rect"].value = rect
+            prog.run(group_x=math.ceil(rect[2] / 16), group_y=math.ceil(rect[3] / 16))
+            ctx.memory_barrier()
+        ctx.finish()
+        return np.frombuffer(ssbo.read(), dtype=np.uint32).reshape(n_views, nf1).astype(np.int64)
+    finally:
+        ssbo.release()
