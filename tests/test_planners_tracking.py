@@ -14,14 +14,12 @@ from greedy_perspectives.planners import PLANNERS, plan
 from greedy_perspectives.planners.tracking import assign_slots, slot_poses, track_slots
 from greedy_perspectives.runs.variants import fast_motion
 
-FLIGHT = 5.0
+from .test_mdp import FLIGHT, make_world
 
 
 def world(nx: int = 5, ny: int = 5, horizon: int = 5, blocked=()) -> S.World:
-    hm = np.zeros((nx, ny))
-    for i, j in blocked:
-        hm[i, j] = FLIGHT + 1.0
-    return S.World(height_map=hm, grid_size=1.0, flight_altitude=FLIGHT, time_step=0.3, horizon=horizon)
+    """test_mdp's flat 1 m world (cells in ``blocked`` taller than the flight altitude), 5 x 5 x 5."""
+    return make_world(nx, ny, horizon, blocked)
 
 
 MOTION = S.MotionModel(headings=8, max_translation=1.5, max_heading_change=math.pi / 4 + 1e-9)
