@@ -8,7 +8,8 @@
 - OpenGL perspective with ``fovY = 2 atan(height / 2 / focal)``, aspect ``width / height``, the
   principal point at the image centre, and the camera's near and far planes.
 - A discrete state ``(x, y, heading)`` has the pose ``((x + 0.5) g, (y + 0.5) g, flight altitude,
-  2 pi heading / K)``.
+  2 pi heading / K)``; at altitude level ``z`` (``motion.altitudes``) the same with ``z`` for
+  the flight altitude.
 
 Matrices are float64 ``(4, 4)`` acting on column vectors (``clip = P @ V @ [x, y, z, 1]``).
 """
@@ -16,12 +17,14 @@ Matrices are float64 ``(4, 4)`` acting on column vectors (``clip = P @ V @ [x, y
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from .scenario import Camera, World
+if TYPE_CHECKING:  # annotations only: the service's client imports this module without the scenario reader
+    from .scenario import Camera, World
 
-__all__ = ["projection", "view_matrices", "mvp_matrices", "state_poses", "camera_rotation"]
+__all__ = ["projection", "view_matrices", "mvp_matrices", "state_poses", "cell_poses", "camera_rotation"]
 
 
 def projection(camera: Camera) -> np.ndarray:
@@ -65,13 +68,20 @@ def mvp_matrices(camera: Camera, poses: np.ndarray) -> np.ndarray:
     return projection(camera)[None] @ view_matrices(poses, camera.tilt)
 
 
-def state_poses(world: World, headings: int, states: np.ndarray) -> np.ndarray:
-    """``(n, 4) float64`` poses ``x, y, z, yaw`` of discrete states ``(n, >=3)`` = ``x, y, heading``."""
+def state_poses(world: World, headings: int, states: np.ndarray, altitude: float | None = None) -> np.ndarray:
+    """``(n, 4) float64`` poses ``x, y, z, yaw`` of discrete states ``(n, >=3)`` = ``x, y, heading``:
+    the cell centre at ``altitude`` (m; ``None``: the world's flight altitude)."""
+    z = world.flight_altitude if altitude is None else altitude
+    return cell_poses(world.grid_size, headings, states, z)
+
+
+def cell_poses(grid_size: float, headings: int, states: np.ndarray, altitude: float) -> np.ndarray:
+    """:func:`state_poses` from the grid's cell size (m) and heading count alone (what a client of
+    the service knows): the same float64 operations, so the same poses bit for bit."""
     states = np.asarray(states)
-    g = world.grid_size
     out = np.empty((len(states), 4))
-    out[:, 0] = (states[:, 0] + 0.5) * g
-    out[:, 1] = (states[:, 1] + 0.5) * g
-    out[:, 2] = world.flight_altitude
+    out[:, 0] = (states[:, 0] + 0.5) * grid_size
+    out[:, 1] = (states[:, 1] + 0.5) * grid_size
+    out[:, 2] = altitude
     out[:, 3] = (2.0 * math.pi / headings) * states[:, 2]
     return out

@@ -3,13 +3,16 @@ the counts behind the ratio. No timing is asserted (performance figures come fro
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 from greedy_perspectives import bench
 
-ALTITUDE_KEYS = {"scenario", "start", "planner", "altitudes", "rounds", "single_cold_seconds", "levels_cold_seconds",
-                 "ratio", "target_ratio", "meets_target", "ratio_per_round", "states_ratio", "rendered_ratio",
-                 "render_seconds_ratio", "solve_seconds_ratio", "single", "levels"}
+FIGURES = {"render_processes", "single_cold_seconds", "levels_cold_seconds", "ratio", "meets_target",
+           "ratio_per_round", "render_seconds_ratio", "solve_seconds_ratio"}
+ALTITUDE_KEYS = FIGURES | {"scenario", "start", "planner", "altitudes", "rounds", "target_ratio", "one_process",
+                           "states_ratio", "rendered_ratio", "single", "levels"}
 
 
 @pytest.mark.gl
@@ -19,6 +22,13 @@ def test_altitude_record_keys_and_counts():
     assert set(r) == ALTITUDE_KEYS
     assert r["altitudes"] == [3.0, 5.0, 7.0] and r["target_ratio"] == 3.0 and len(r["ratio_per_round"]) == 1
     assert r["meets_target"] == (r["ratio"] <= 3.0)
+    # the headline is plan's default (two render processes on a machine with two cores), beside one
+    assert r["render_processes"] == (2 if (os.cpu_count() or 1) >= 2 else 1)
+    one = r["one_process"]
+    assert set(one) == FIGURES and one["render_processes"] == 1 and one["meets_target"] == (one["ratio"] <= 3.0)
+    for fig in (r, one):  # one round: the ratio is that round's ratio of the two cold times
+        assert len(fig["ratio_per_round"]) == 1 and fig["ratio"] == fig["ratio_per_round"][0]
+        assert fig["ratio"] == pytest.approx(fig["levels_cold_seconds"] / fig["single_cold_seconds"], abs=2e-3)
     # three levels: more states and more views to render (cold: nothing comes from a cache)
     assert r["states_ratio"] > 1.5 and r["rendered_ratio"] > 1.5
     assert r["states_ratio"] == round(r["levels"]["states"] / r["single"]["states"], 3)

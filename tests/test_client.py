@@ -158,6 +158,15 @@ def test_continuous_densities_over_http_are_bit_equal_for_robot_and_inline_camer
     assert np.array_equal(sup.bits(got), sup.bits(reference["split"].densities_at(1, rows[sel, :4], int(rows[0, 4]))))
 
 
+def test_states_at_an_altitude_level_over_http_equal_the_in_process_oracle(server, reference):
+    sc = server.scenarios["split"]
+    states = sup.states(sc, 120, seed=4)
+    for z in (3.0, 7.0):
+        ref = reference["split"].densities(0, states, altitude=z)
+        assert ref.sum() > 0 and not np.array_equal(ref, reference["split"].densities(0, states))
+        assert np.array_equal(sup.bits(server.client.densities(0, states, altitude=z)), sup.bits(ref))
+
+
 # ----------------------------------------------------------------------------------------------
 # errors and imports
 # ----------------------------------------------------------------------------------------------

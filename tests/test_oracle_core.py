@@ -75,6 +75,41 @@ def test_densities_at_continuous_pose_equals_densities_of_the_same_discrete_stat
             assert (d > 0).any()
 
 
+def test_states_at_another_altitude_equal_densities_at_and_have_their_own_memo(split, split_renderer, tmp_path):
+    st = states_near_actors(split, (2, 9), 25, seed=7)
+    with RewardOracle(split, cache_dir=tmp_path, renderer=split_renderer) as o:
+        for z in (3.0, 7.0):
+            d = o.densities(0, st, altitude=z)
+            for t in (2, 9):
+                rows = st[:, 3] == t
+                poses = state_poses(split.world, split.motion.headings, st[rows, :3], altitude=z)
+                assert poses[0, 2] == z
+                assert np.array_equal(o.densities_at(0, poses, t), d[rows])
+            assert (d > 0).any()
+        flight = o.densities(0, st)
+        assert np.array_equal(o.densities(0, st, altitude=split.world.flight_altitude), flight)
+        assert not np.array_equal(o.densities(0, st, altitude=3.0), flight)
+        keys = {o.camera_key(o.camera_of(0), altitude=z) for z in (None, 3.0, 5.0, 7.0)}
+        assert len(keys) == 3  # 5 m is the flight altitude: the plain key
+        flight_key = o.camera_key(o.camera_of(0))
+        def tables_of_robot_0():
+            return sum(o._camera_of_key[k] == flight_key for k in o._tables)
+        assert tables_of_robot_0() == 3  # the flight altitude, 3 m and 7 m
+        o.forget(0)
+        assert tables_of_robot_0() == 0
+    with RewardOracle(split, cache_dir=tmp_path, renderer=split_renderer) as again:  # from disk
+        calls = again.stats.render_calls
+        assert np.array_equal(again.densities(0, st, altitude=7.0), d)
+        assert again.stats.render_calls == calls
+
+
+@pytest.mark.parametrize("altitude", [float("nan"), float("inf"), "7", True])
+def test_a_bad_altitude_raises_value_error(split, altitude):
+    with RewardOracle(split, cache_dir=False) as o:
+        with pytest.raises(ValueError, match="altitude must be a finite number of metres"):
+            o.densities(0, [[1, 1, 0, 0]], altitude=altitude)
+
+
 # ------------------------------------------------------------------------------------------------
 # cache keys
 # ------------------------------------------------------------------------------------------------

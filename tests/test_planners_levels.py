@@ -119,11 +119,8 @@ def test_stacking_is_allowed_only_under_cell_and_level(tmp_path):
     from .planning_world import TableOracle
 
     class LevelTable(TableOracle):
-        def densities_at(self, robot, poses, t, inside="blind"):
-            p = np.asarray(poses)
-            st = np.column_stack([np.floor(p[:, :2]).astype(np.int64), np.zeros(len(p), np.int64),
-                                  np.full(len(p), t)])
-            return self.densities(robot, st)
+        def densities(self, robot, states, inside="blind", altitude=None):  # the same at every level
+            return super().densities(robot, states, inside)
 
     tables = [np.zeros((3, 6, 6)) for _ in range(2)]
     tables[0][1:, 2, 2] = tables[1][1:, 2, 2] = 100.0
@@ -141,7 +138,7 @@ def test_flight_altitude_level_keys_as_the_plain_scenario(tmp_path, make_rendere
     with tiny_oracle(sc, make_renderer) as oracle:
         st = np.array([[1, 1, 1, 0, 0], [1, 1, 0, 0, 0], [1, 1, 2, 3, 2]])
         d = levels.densities(oracle, sc, 0, st)
-        assert oracle.memo_size(0) == (1, 2)  # the 5 m state in the dense memo, 3 m and 7 m as poses
+        assert oracle.memo_size(0) == (1, 0)  # the 5 m state in the plain dense memo (3 m, 7 m: their own)
         np.testing.assert_array_equal(d[0], oracle.densities(0, [[1, 1, 0, 0]])[0])
         np.testing.assert_array_equal(d[1], oracle.densities_at(0, [[1.5, 1.5, 3.0, 0.0]], 0)[0])
         np.testing.assert_array_equal(d[2], oracle.densities_at(0, [[1.5, 1.5, 7.0, 3 * math.pi / 4]], 2)[0])

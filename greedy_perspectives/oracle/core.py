@@ -62,6 +62,14 @@ __all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION",
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
+def _check_altitude(altitude: object) -> float:
+    """``altitude`` as a float (m); ``ValueError`` unless it is a finite number."""
+    if isinstance(altitude, bool) or not isinstance(altitude, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(altitude):
+        raise ValueError(f"altitude must be a finite number of metres or None, got {altitude!r}")
+    return float(altitude)
+
+
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
@@ -101,6 +109,7 @@ class RewardOracle:
         self._store = None if self.cache_dir is None else ChunkStore(
             self.cache_dir, self.n_faces, quiet=quiet, on_corrupt=lambda path: self.stats.corrupt_chunks.append(path))
         self._tables: dict[str, _StateTable] = {}
+        self._camera_of_key: dict[str, str] = {}  # key of any altitude -> the camera's flight key
         self._posed: OrderedDict[tuple[str, bytes], _PosedTable] = OrderedDict()
         self._stored_actors = np.stack([a.trajectory for a in scenario.actors], axis=1)  # (T, A, 3)
         self._shader_digest = shader_digest()
@@ -141,8 +150,10 @@ class RewardOracle:
             return self.scenario.robots[int(robot)].camera
         raise ValueError(f"robot must be an index in 0..{self.scenario.n_robots - 1} or a Camera, got {robot!r}")
 
-    def camera_key(self, camera: Camera, inside: str = "blind") -> str:
-        """The cache key of ``camera`` in this scenario: a SHA-256 of everything that changes answers."""
+    def camera_key(self, camera: Camera, inside: str = "blind", altitude: float | None = None) -> str:
+        """The cache key of ``camera`` in this scenario: a SHA-256 of everything that changes answers.
+        ``altitude``: the discrete states' altitude level (m) when it is not the flight altitude
+        (the flight altitude's key is the same with or without levels)."""
         if inside not in INSIDE_MODES:
             raise ValueError(f"inside must be one of {INSIDE_MODES}, got {inside!r}")
         desc: dict[str, object] = {
@@ -157,19 +168,28 @@ class RewardOracle:
         }
         if inside != "blind":
             desc["inside"] = inside
-        return hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+        key = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+        if altitude is not None and altitude != self.scenario.world.flight_altitude:
+            desc["altitude"] = float(_check_altitude(altitude))
+            level_key = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+            self._camera_of_key[level_key] = key
+            return level_key
+        self._camera_of_key[key] = key
+        return key
 
     # -- queries --------------------------------------------------------------------------------
 
     def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind",
-                  actors: ArrayLike | None = None) -> np.ndarray:
+                  actors: ArrayLike | None = None, altitude: float | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera from discrete states ``(n, 4)``
-        = ``x, y, heading, t`` (the pose is the cell centre at the flight altitude). ``inside``:
-        what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``actors``: draw the
-        actors at these poses ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad) for every row instead of
-        at step ``t`` of their trajectories (``t`` is then only range-checked). ``ValueError``
-        (from :func:`~greedy_perspectives.scenario.check_states` / ``check_actor_poses``) for a bad
-        shape, dtype or range."""
+        = ``x, y, heading, t``. The pose is the cell centre at ``altitude`` (m; ``None``: the flight
+        altitude); each altitude has its own dense memo and its answers equal :meth:`densities_at`
+        at those poses bit for bit. ``inside``: what a camera inside an obstacle sees (see
+        :data:`INSIDE_MODES`). ``actors``: draw the actors at these poses ``(n_actors, 3)`` ``x, y,
+        theta`` (m, m, rad) for every row instead of at step ``t`` of their trajectories (``t`` is
+        then only range-checked). ``ValueError`` (from
+        :func:`~greedy_perspectives.scenario.check_states` / ``check_actor_poses``) for a bad shape,
+        dtype or range, or an altitude that is not a finite number."""
         camera = self.camera_of(robot)
         states = check_states(self.scenario, states)
         if actors is not None:
@@ -177,9 +197,9 @@ class RewardOracle:
             ts = np.unique(states[:, 3])
             step = self._stored_step(poses, int(ts[0]) if len(ts) == 1 else None)
             if step is None:
-                return self._posed_densities(camera, states, poses, inside)
+                return self._posed_densities(camera, states, poses, inside, altitude)
             states = np.concatenate([states[:, :3], np.full((len(states), 1), step, dtype=states.dtype)], axis=1)
-        table = self._table(camera, inside)
+        table = self._table(camera, inside, altitude)
         x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
         known = table.known[t, x, y, h]
         if not known.all() and self._refresh(table):  # another process may have them
@@ -188,10 +208,14 @@ class RewardOracle:
         self.stats.hits += len(states) - n_missing
         self.stats.misses += n_missing
         if n_missing:
-            miss = states[~known]
-            steps = np.unique(miss[:, 3])  # one render batch per time step, each state once
-            sels = [np.unique(miss[miss[:, 3] == tt][:, :3], axis=0) for tt in steps]
-            jobs = [(state_poses(self.scenario.world, self._shape[3], sel), int(tt)) for sel, tt in zip(sels, steps)]
+            # one render batch per time step, each state once, in (t, x, y, heading) order: a sort
+            # of the states' flat indices into the memo (one 1-D sort, not one unique per step)
+            flat = np.unique(np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape))
+            tt_all, *xyh = np.unravel_index(flat, self._shape)
+            steps, first = np.unique(tt_all, return_index=True)
+            sels = np.split(np.stack(xyh, axis=1), first[1:])
+            jobs = [(state_poses(self.scenario.world, self._shape[3], sel, altitude), int(tt))
+                    for sel, tt in zip(sels, steps)]
             for sel, tt, values in zip(sels, steps, self._render_jobs(camera, jobs, inside), strict=True):
                 table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
                 table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
@@ -244,8 +268,9 @@ class RewardOracle:
             return int(prefer)
         return int(same[0]) if len(same) else None
 
-    def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str) -> _PosedTable:
-        key = (self.camera_key(camera, inside), actors.tobytes())
+    def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str,
+                     altitude: float | None = None) -> _PosedTable:
+        key = (self.camera_key(camera, inside, altitude), actors.tobytes())
         table = self._posed.get(key)
         if table is None:
             table = self._posed[key] = _PosedTable(self._shape[1:], self.n_faces)
@@ -263,9 +288,10 @@ class RewardOracle:
         self.stats.render_calls += 1
         return (counts * camera.count_scale / self.face_areas).astype(np.float32)
 
-    def _posed_densities(self, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
+    def _posed_densities(self, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str,
+                         altitude: float | None) -> np.ndarray:
         """:meth:`densities` for actors at poses that are no stored step (states already checked)."""
-        table = self._posed_table(camera, actors, inside)
+        table = self._posed_table(camera, actors, inside, altitude)
         x, y, h = states[:, 0], states[:, 1], states[:, 2]
         known = table.index[x, y, h] >= 0
         n_missing = int((~known).sum())
@@ -273,7 +299,8 @@ class RewardOracle:
         self.stats.misses += n_missing
         if n_missing:
             sel = np.unique(states[~known][:, :3], axis=0)
-            values = self._render_posed(camera, state_poses(self.scenario.world, self._shape[3], sel), actors, inside)
+            poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
+            values = self._render_posed(camera, poses, actors, inside)
             table.index[sel[:, 0], sel[:, 1], sel[:, 2]] = len(table.values) + np.arange(len(sel))
             table.values = np.concatenate([table.values, values])
         return table.values[table.index[x, y, h]]
@@ -330,8 +357,8 @@ class RewardOracle:
 
     # -- memo and disk --------------------------------------------------------------------------
 
-    def _table(self, camera: Camera, inside: str = "blind") -> _StateTable:
-        key = self.camera_key(camera, inside)
+    def _table(self, camera: Camera, inside: str = "blind", altitude: float | None = None) -> _StateTable:
+        key = self.camera_key(camera, inside, altitude)
         table = self._tables.get(key)
         if table is None:
             table = self._tables[key] = _StateTable(key, self._shape, self.n_faces)
@@ -417,10 +444,11 @@ class RewardOracle:
                 table = self._tables.get(key)
                 if table is not None:
                     table.poses.clear()
-            else:
-                self._tables.pop(key, None)
-            for k in [k for k in self._posed if k[0] == key]:
-                del self._posed[k]
+            else:  # the flight altitude's table and every other altitude level's
+                for level_key in [k for k in self._tables if self._camera_of_key.get(k) == key]:
+                    del self._tables[level_key]
+            for posed_key in [k for k in self._posed if self._camera_of_key.get(k[0]) == key]:
+                del self._posed[posed_key]
 
     # -- lifetime -------------------------------------------------------------------------------
 

@@ -41,7 +41,7 @@ import numpy as np
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 
-__all__ = ["RenderPool", "job_order", "MIN_POSES", "HELPER_LP_THREADS"]
+__all__ = ["RenderPool", "job_order", "auto_render_processes", "MIN_POSES", "HELPER_LP_THREADS"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
@@ -58,6 +58,14 @@ _HELPER_MAIN = ("import sys; from multiprocessing.connection import Connection; 
 
 Job = tuple[np.ndarray, int]
 Render = Callable[[Camera, np.ndarray, int, str], np.ndarray]
+
+
+def auto_render_processes(choice: int | str = "auto") -> int:
+    """Render processes for ``choice``: 1 or 2 as given, ``"auto"`` 2 where ``os.cpu_count()`` is at
+    least 2 (what ``plan --render-processes`` does by default), else 1."""
+    if choice == "auto":
+        return 2 if (os.cpu_count() or 1) >= 2 else 1
+    return int(choice)
 
 
 def job_order(sizes: Sequence[int]) -> list[int]:

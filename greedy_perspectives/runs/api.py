@@ -85,10 +85,11 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     if on_start is not None:
         on_start(sc)
     from ..oracle import RewardOracle
+    from ..oracle.pool import auto_render_processes
 
     records = []
-    procs = (2 if (os.cpu_count() or 1) >= 2 else 1) if render_processes == "auto" else render_processes
-    with RewardOracle(sc, cache_dir=cache_dir, backend=backend, render_processes=int(procs)) as oracle:
+    procs = auto_render_processes(render_processes)
+    with RewardOracle(sc, cache_dir=cache_dir, backend=backend, render_processes=procs) as oracle:
         log.debug("plan %s: oracle cache %s", sc.name, oracle.cache_dir or "in memory only")
         for k in ks:
             result, metrics = run_plan(sc, oracle, planner, k, compat=compat, **opts)
