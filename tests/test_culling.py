@@ -12,11 +12,14 @@ import pytest
 
 from greedy_perspectives.camera import mvp_matrices
 from greedy_perspectives.render.culling import (
+    _cull_corners,
     cull_views,
     disjoint_cover,
     hidden_actors,
     occluder_boxes,
     relevant_cells,
+    scissor_units,
+    sphere_outside,
 )
 from greedy_perspectives.scenario import Camera
 
@@ -114,6 +117,48 @@ def test_every_pixel_an_actor_covers_lies_in_its_rectangle_on_random_views():
     assert not seen[~c.visible].any()  # culled views see no point of the box
     mixed = ((np.einsum("nij,kj->nki", mvp, np.c_[corners[0], np.ones(8)])[..., 3] > CAM.near).sum(axis=1) % 8) > 0
     assert seen.any(axis=1).sum() >= 100 and (mixed & seen.any(axis=1)).sum() >= 20  # both kinds are exercised
+
+
+def _random_views(rng, n):
+    """Eyes all around two boxes at 0.2-30 m, some inside the near plane's reach, any heading."""
+    ang = rng.uniform(0, 2 * math.pi, n)
+    dist = rng.uniform(0.2, 30.0, n)
+    return np.stack([dist * np.cos(ang), dist * np.sin(ang), rng.uniform(0.1, 9.0, n),
+                     rng.uniform(0, 2 * math.pi, n)], axis=1)
+
+
+def test_the_sphere_shortcut_never_culls_an_actor_the_corner_test_keeps():
+    rng = np.random.default_rng(11)
+    corners = np.stack([box_corners((-1.0, -0.5, 0.0), (1.0, 0.5, 2.5)), box_corners((3.0, 2.0, 0.0), (3.6, 2.6, 1.8))])
+    mvp = mvp_matrices(CAM, _random_views(rng, 6000))
+    full = _cull_corners(mvp, corners, SIZE, CAM.near)
+    out = sphere_outside(mvp, corners, CAM.near)
+    assert not (out & full.actor_visible).any()  # conservative
+    assert out.all(axis=1).mean() > 0.4 and full.visible.mean() > 0.1  # it does skip views; both kinds occur
+    assert (~out & ~full.actor_visible).any()  # the ball is looser than the box: some take the corner test
+
+
+def test_cull_views_with_the_shortcut_equals_the_corner_test_on_every_view():
+    rng = np.random.default_rng(12)
+    corners = np.stack([box_corners((-1.0, -0.5, 0.0), (1.0, 0.5, 2.5)), box_corners((3.0, 2.0, 0.0), (3.6, 2.6, 1.8))])
+    mvp = mvp_matrices(CAM, _random_views(rng, 3000))
+    got, want = cull_views(mvp, corners, SIZE, CAM.near), _cull_corners(mvp, corners, SIZE, CAM.near)
+    for name in ("visible", "actor_visible", "actor_rects", "rects", "max_w"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    none = cull_views(mvp[:0], corners, SIZE, CAM.near)
+    assert none.rects.shape == (0, 4) and none.actor_rects.shape == (0, 2, 4)
+
+
+def test_scissor_units_are_each_views_disjoint_cover_in_view_order():
+    rng = np.random.default_rng(13)
+    lo = rng.integers(0, 300, (200, 3, 2))
+    rects = np.concatenate([lo, lo + rng.integers(1, 80, (200, 3, 2))], axis=-1)  # (m, A, 4) x0, y0, x1, y1
+    shown = rng.random((200, 3)) < 0.5
+    shown[np.arange(200), rng.integers(0, 3, 200)] = True  # every view shows some actor
+    want = [(k, r) for k in range(200) for r in disjoint_cover(rects[k][shown[k]])]
+    got = scissor_units(rects, shown)
+    assert got == want and all(type(v) is int for _, r in got for v in r)
+    assert (shown.sum(axis=1) == 1).sum() > 20  # the one-actor path is exercised
 
 
 # ------------------------------------------------------------------------------------------------

@@ -16,7 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ViewCull", "cull_views", "disjoint_cover", "occluder_boxes", "hidden_actors", "relevant_cells"]
+__all__ = ["ViewCull", "cull_views", "sphere_outside", "disjoint_cover", "scissor_units", "occluder_boxes",
+           "hidden_actors", "relevant_cells"]
 
 # The 12 edges of a box whose corner k has bit 0 = x, bit 1 = y, bit 2 = z.
 _EDGES = np.array([(a, a | bit) for bit in (1, 2, 4) for a in range(8) if not a & bit], dtype=np.int64)
@@ -34,7 +35,45 @@ class ViewCull:
 
 
 def cull_views(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], near: float) -> ViewCull:
-    """Cull views ``mvp (n, 4, 4)`` against actor boxes ``corners (n_actors, 8, 3)`` for an image ``size``."""
+    """Cull views ``mvp (n, 4, 4)`` against actor boxes ``corners (n_actors, 8, 3)`` for an image ``size``.
+
+    Views that :func:`sphere_outside` rules out for every actor skip the corner test (most views
+    of a sweep: it costs a few plane tests per view instead of 8 corners per actor); the rest get
+    the full test, row by row the same arithmetic, so the result is the same either way."""
+    n = len(mvp)
+    maybe = ~sphere_outside(mvp, corners, near).all(axis=1)  # (n,)
+    if maybe.all():
+        return _cull_corners(mvp, corners, size, near)
+    n_actors = len(corners)
+    out = ViewCull(visible=np.zeros(n, dtype=bool), actor_visible=np.zeros((n, n_actors), dtype=bool),
+                   actor_rects=np.zeros((n, n_actors, 4), dtype=np.int64), rects=np.zeros((n, 4), dtype=np.int64),
+                   max_w=np.zeros(n))
+    if maybe.any():
+        part = _cull_corners(np.ascontiguousarray(mvp[maybe]), corners, size, near)
+        for name in ("visible", "actor_visible", "actor_rects", "rects", "max_w"):
+            getattr(out, name)[maybe] = getattr(part, name)
+    return out
+
+
+def sphere_outside(mvp: np.ndarray, corners: np.ndarray, near: float) -> np.ndarray:
+    """``(n, n_actors) bool``: the ball around actor box ``corners (n_actors, 8, 3)`` (centre: the
+    corners' mean; radius: the farthest corner, grown by 1e-6 relative and 1e-9 m) lies wholly
+    outside one of view ``mvp (n, 4, 4)``'s planes ``x <= w``, ``-w <= x``, ``y <= w``, ``-w <= y``
+    or ``w >= near``. Then so does the box and every point the corner test uses (corners and
+    near-plane crossings on its edges: all inside the ball, a half-space is convex), so the corner
+    test would find the actor invisible: a conservative shortcut, never a different answer."""
+    centre = corners.mean(axis=1)  # (A, 3)
+    radius = np.sqrt(((corners - centre[:, None]) ** 2).sum(axis=-1)).max(axis=1) * (1.0 + 1e-6) + 1e-9  # (A,)
+    r0, r1, r3 = mvp[:, 0], mvp[:, 1], mvp[:, 3]  # (n, 4) rows of clip x, y, w
+    planes = np.stack([r3 - r0, r3 + r0, r3 - r1, r3 + r1, r3], axis=1)  # (n, 5, 4): plane . (p, 1) >= 0 inside
+    planes[:, 4, 3] -= near * (1.0 - 1e-6)
+    norm = np.sqrt((planes[..., :3] ** 2).sum(axis=-1))  # (n, 5)
+    dist = planes[..., :3] @ centre.T + planes[..., 3:4]  # (n, 5, A)
+    return (dist < -radius[None, None, :] * norm[..., None]).any(axis=1)
+
+
+def _cull_corners(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], near: float) -> ViewCull:
+    """The corner test of :func:`cull_views` (module doc) on every view."""
     n = len(mvp)
     width, height = size
     hom = np.concatenate([corners, np.ones(corners.shape[:-1] + (1,))], axis=-1)  # (A, 8, 4)
@@ -91,6 +130,9 @@ def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int,
     are also merged when their bounding box adds at most ``slack`` pixels (one more scissored
     pass costs about as much as that many pixels). Deterministic: the input order decides ties.
     """
+    if len(rects) == 1:  # most views show one actor
+        x0, y0, x1, y1 = rects[0].tolist()
+        return [(x0, y0, x1 - x0, y1 - y0)]
     boxes = [list(map(int, r)) for r in rects]
     merged = True
     while merged and len(boxes) > 1:
@@ -110,6 +152,19 @@ def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int,
             if merged:
                 break
     return [(x0, y0, x1 - x0, y1 - y0) for x0, y0, x1, y1 in boxes]
+
+
+def scissor_units(actor_rects: np.ndarray, shown: np.ndarray) -> list[tuple[int, tuple[int, int, int, int]]]:
+    """The scissored passes ``(view, (x, y, width, height))`` of views with pixel bounds
+    ``actor_rects (m, A, 4)`` int64 x0, y0, x1, y1 per actor and ``shown (m, A)`` bool, in view
+    order: :func:`disjoint_cover` of each view's shown actors (a view showing one actor: its
+    rectangle, taken for all such views in one numpy pass)."""
+    n_shown = shown.sum(axis=1)
+    one = actor_rects[np.arange(len(shown)), shown.argmax(axis=1)]  # (m, 4): the first shown actor's
+    one[:, 2:] -= one[:, :2]
+    singles = [tuple(r) for r in one.tolist()]
+    return [(k, rect) for k in range(len(shown))
+            for rect in ([singles[k]] if n_shown[k] == 1 else disjoint_cover(actor_rects[k][shown[k]]))]
 
 
 def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8) -> np.ndarray:

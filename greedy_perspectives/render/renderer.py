@@ -42,7 +42,7 @@ from ..camera import mvp_matrices
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 from .context import GLContext, create_context
-from .culling import cull_views, disjoint_cover, hidden_actors, occluder_boxes, relevant_cells
+from .culling import cull_views, hidden_actors, occluder_boxes, relevant_cells, scissor_units
 from .images import ImagePainter
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
@@ -372,12 +372,7 @@ class Renderer:
 
         # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
         # pixels can count; hidden actors' pixels are provably zero).
-        units = []
-        actor_rects = cull.actor_rects[idx]
-        shown = shown[idx]
-        for k in range(len(idx)):
-            for rect in disjoint_cover(actor_rects[k][shown[k]]):
-                units.append((k, rect))
+        units = scissor_units(cull.actor_rects[idx], shown[idx])
         target.fbo.use()
 
         def draw(k: int, rect: tuple[int, int, int, int]) -> None:
