@@ -68,16 +68,18 @@ def mvp_matrices(camera: Camera, poses: np.ndarray) -> np.ndarray:
     return projection(camera)[None] @ view_matrices(poses, camera.tilt)
 
 
-def state_poses(world: World, headings: int, states: np.ndarray, altitude: float | None = None) -> np.ndarray:
+def state_poses(world: World, headings: int, states: np.ndarray,
+                altitude: float | np.ndarray | None = None) -> np.ndarray:
     """``(n, 4) float64`` poses ``x, y, z, yaw`` of discrete states ``(n, >=3)`` = ``x, y, heading``:
     the cell centre at ``altitude`` (m; ``None``: the world's flight altitude)."""
     z = world.flight_altitude if altitude is None else altitude
     return cell_poses(world.grid_size, headings, states, z)
 
 
-def cell_poses(grid_size: float, headings: int, states: np.ndarray, altitude: float) -> np.ndarray:
+def cell_poses(grid_size: float, headings: int, states: np.ndarray, altitude: float | np.ndarray) -> np.ndarray:
     """:func:`state_poses` from the grid's cell size (m) and heading count alone (what a client of
-    the service knows): the same float64 operations, so the same poses bit for bit."""
+    the service knows): the same float64 operations, so the same poses bit for bit. ``altitude``:
+    m, one value or one per state ``(n,)``."""
     states = np.asarray(states)
     out = np.empty((len(states), 4))
     out[:, 0] = (states[:, 0] + 0.5) * grid_size

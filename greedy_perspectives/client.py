@@ -373,18 +373,22 @@ class OracleClient:
                                for a in range(0, n, step)])
 
     def densities(self, robot: int | CameraLike, states: Any, inside: str = "blind",
-                  scenario: str | None = None, actors: Any = None, altitude: float | None = None) -> np.ndarray:
+                  scenario: str | None = None, actors: Any = None, altitude: Any = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (or a Camera) from discrete
         states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``. ``inside``: only
         ``"blind"`` (``ValueError`` otherwise). ``actors``: ``(n_actors, 3)`` x, y, theta drawn
         for every row instead of the trajectories (the service checks them: 422 naming the entry).
-        ``altitude`` (m): the states at that altitude level, asked as their poses (the same
-        answer: :func:`~greedy_perspectives.camera.cell_poses`)."""
+        ``altitude`` (m, or an ``(n,)`` array: one per row): the states at that altitude, asked as
+        their poses (the same answer: :func:`~greedy_perspectives.camera.cell_poses`)."""
         _check_inside(inside)
         rows = rows_of(states, 4, "states", "x, y, heading, t")
         if altitude is not None:
             grid = self.describe(scenario)
-            poses = cell_poses(grid["grid"]["cell_size"], grid["motion"]["headings"], rows, float(altitude))
+            z = np.asarray(altitude, dtype=np.float64)
+            if z.shape not in ((), (len(rows),)):
+                raise ValueError(f"altitude must be a number or one per state (shape ({len(rows)},)), "
+                                 f"got shape {z.shape}")
+            poses = cell_poses(grid["grid"]["cell_size"], grid["motion"]["headings"], rows, z)
             return self.densities_at(robot, np.column_stack([poses, rows[:, 3]]), None, inside, scenario, actors)
         return self._chunked(lambda s, e: StateViews(robot, rows[s:e], actors=actors), len(rows), scenario)
 

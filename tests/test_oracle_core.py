@@ -103,6 +103,28 @@ def test_states_at_another_altitude_equal_densities_at_and_have_their_own_memo(s
         assert again.stats.render_calls == calls
 
 
+def test_one_altitude_per_row_equals_a_query_per_altitude(split, split_renderer, tmp_path):
+    st = states_near_actors(split, (2, 9), 30, seed=9)
+    z = np.array([3.0, 5.0, 7.0])[np.arange(len(st)) % 3]
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        mixed = o.densities(0, st, altitude=z)
+        assert o.stats.misses == len(st) and o.stats.hits == 0  # every row of a cold query (duplicates too)
+        calls = o.stats.render_calls
+        assert calls == sum(len(np.unique(st[z == v][:, 3])) for v in (3.0, 5.0, 7.0))  # a job per altitude and step
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        for v in (3.0, 5.0, 7.0):
+            assert np.array_equal(mixed[z == v], o.densities(0, st[z == v], altitude=v))
+        assert np.array_equal(mixed[z == 5.0], o.densities(0, st[z == 5.0]))  # 5 m: the flight altitude
+
+
+@pytest.mark.parametrize("altitude", [np.array([3.0, np.nan]), np.array([3.0]), np.array([[3.0, 5.0]]),
+                                      np.array(["3", "5"])])
+def test_a_bad_altitude_array_raises_value_error(split, altitude):
+    with RewardOracle(split, cache_dir=False) as o:
+        with pytest.raises(ValueError, match="one finite number per state"):
+            o.densities(0, [[1, 1, 0, 0], [2, 2, 0, 0]], altitude=altitude)
+
+
 @pytest.mark.parametrize("altitude", [float("nan"), float("inf"), "7", True])
 def test_a_bad_altitude_raises_value_error(split, altitude):
     with RewardOracle(split, cache_dir=False) as o:

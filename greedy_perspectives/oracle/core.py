@@ -70,6 +70,14 @@ def _check_altitude(altitude: object) -> float:
     return float(altitude)
 
 
+_Group = tuple[float | None, slice | np.ndarray]  # (altitude, or None for the flight altitude; rows)
+
+
+def _memo_values(table: _StateTable, states: np.ndarray) -> np.ndarray:
+    """``(n, F) float32`` of ``table`` at states ``(n, 4)`` ``x, y, heading, t`` (all known)."""
+    return table.values[states[:, 3], states[:, 0], states[:, 1], states[:, 2]]
+
+
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
@@ -180,26 +188,76 @@ class RewardOracle:
     # -- queries --------------------------------------------------------------------------------
 
     def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind",
-                  actors: ArrayLike | None = None, altitude: float | None = None) -> np.ndarray:
+                  actors: ArrayLike | None = None, altitude: float | ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera from discrete states ``(n, 4)``
         = ``x, y, heading, t``. The pose is the cell centre at ``altitude`` (m; ``None``: the flight
-        altitude); each altitude has its own dense memo and its answers equal :meth:`densities_at`
-        at those poses bit for bit. ``inside``: what a camera inside an obstacle sees (see
-        :data:`INSIDE_MODES`). ``actors``: draw the actors at these poses ``(n_actors, 3)`` ``x, y,
-        theta`` (m, m, rad) for every row instead of at step ``t`` of their trajectories (``t`` is
-        then only range-checked). ``ValueError`` (from
-        :func:`~greedy_perspectives.scenario.check_states` / ``check_actor_poses``) for a bad shape,
-        dtype or range, or an altitude that is not a finite number."""
+        altitude; an ``(n,)`` array: one altitude per row). Each altitude has its own dense memo
+        and its answers equal :meth:`densities_at` at those poses bit for bit; the misses of every
+        altitude of a query are rendered in one batch list (one job per altitude and step).
+        ``inside``: what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``actors``:
+        draw the actors at these poses ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad) for every row
+        instead of at step ``t`` of their trajectories (``t`` is then only range-checked).
+        ``ValueError`` (from :func:`~greedy_perspectives.scenario.check_states` /
+        ``check_actor_poses``) for a bad shape, dtype or range, or an altitude that is not a finite
+        number."""
         camera = self.camera_of(robot)
         states = check_states(self.scenario, states)
+        groups = self._altitude_groups(altitude, len(states))
         if actors is not None:
             poses = check_actor_poses(self.scenario, actors)
             ts = np.unique(states[:, 3])
             step = self._stored_step(poses, int(ts[0]) if len(ts) == 1 else None)
             if step is None:
-                return self._posed_densities(camera, states, poses, inside, altitude)
+                return self._by_group(groups, len(states), lambda z, rows: self._posed_densities(
+                    camera, states[rows], poses, inside, z))
             states = np.concatenate([states[:, :3], np.full((len(states), 1), step, dtype=states.dtype)], axis=1)
-        table = self._table(camera, inside, altitude)
+        tables = [self._table(camera, inside, z) for z, _ in groups]
+        jobs: list[tuple[np.ndarray, int]] = []
+        places: list[tuple[_StateTable, np.ndarray, int]] = []
+        for (z, rows), table in zip(groups, tables):
+            for sel, tt in self._missing(table, states[rows]):
+                jobs.append((state_poses(self.scenario.world, self._shape[3], sel, z), tt))
+                places.append((table, sel, tt))
+        for (table, sel, tt), values in zip(places, self._render_jobs(camera, jobs, inside), strict=True):
+            table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
+            table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
+            full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
+            self._persist(table, "states", full.astype(np.int32), values)
+        by_table = dict(zip((z for z, _ in groups), tables))
+        return self._by_group(groups, len(states), lambda z, rows: _memo_values(by_table[z], states[rows]))
+
+    def _altitude_groups(self, altitude: float | ArrayLike | None, n: int) -> list[_Group]:
+        """``[(altitude or None for the flight altitude, rows), ...]`` of a query of ``n`` rows:
+        one group of every row for a single altitude; for an ``(n,)`` array, one group per distinct
+        altitude in increasing order. ``ValueError`` for a wrong length or a non-finite value."""
+        flight = self.scenario.world.flight_altitude
+
+        def norm(z: float | None) -> float | None:
+            return None if z is None or z == flight else _check_altitude(z)
+
+        if altitude is None or np.ndim(altitude) == 0:
+            return [(norm(altitude), slice(None))]  # type: ignore[arg-type]
+        zs = np.asarray(altitude)
+        if zs.shape != (n,) or zs.dtype.kind not in "iuf" or not np.isfinite(zs).all():
+            raise ValueError(f"altitude must be a finite number of metres, None, or one finite number per "
+                             f"state (shape ({n},)), got shape {zs.shape} dtype {zs.dtype}")
+        return [(norm(float(z)), np.flatnonzero(zs == z)) for z in np.unique(zs)]
+
+    @staticmethod
+    def _by_group(groups: list[_Group], n: int, answer) -> np.ndarray:
+        """``answer(altitude, rows)`` of each group put in place: the whole answer for one group."""
+        if len(groups) == 1:
+            return answer(*groups[0])
+        parts = [(rows, answer(z, rows)) for z, rows in groups]
+        out = np.empty((n,) + parts[0][1].shape[1:], dtype=np.float32)
+        for rows, values in parts:
+            out[rows] = values
+        return out
+
+    def _missing(self, table: _StateTable, states: np.ndarray) -> list[tuple[np.ndarray, int]]:
+        """The states ``(n, 4)`` that ``table`` does not hold, as ``[(x, y, heading rows (m, 3), t),
+        ...]``: one per time step, each state once, in (t, x, y, heading) order (a sort of their
+        flat indices into the memo); counts hits and misses."""
         x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
         known = table.known[t, x, y, h]
         if not known.all() and self._refresh(table):  # another process may have them
@@ -207,21 +265,12 @@ class RewardOracle:
         n_missing = int((~known).sum())
         self.stats.hits += len(states) - n_missing
         self.stats.misses += n_missing
-        if n_missing:
-            # one render batch per time step, each state once, in (t, x, y, heading) order: a sort
-            # of the states' flat indices into the memo (one 1-D sort, not one unique per step)
-            flat = np.unique(np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape))
-            tt_all, *xyh = np.unravel_index(flat, self._shape)
-            steps, first = np.unique(tt_all, return_index=True)
-            sels = np.split(np.stack(xyh, axis=1), first[1:])
-            jobs = [(state_poses(self.scenario.world, self._shape[3], sel, altitude), int(tt))
-                    for sel, tt in zip(sels, steps)]
-            for sel, tt, values in zip(sels, steps, self._render_jobs(camera, jobs, inside), strict=True):
-                table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
-                table.known[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = True
-                full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
-                self._persist(table, "states", full.astype(np.int32), values)
-        return table.values[t, x, y, h]
+        if not n_missing:
+            return []
+        flat = np.unique(np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape))
+        tt_all, *xyh = np.unravel_index(flat, self._shape)
+        steps, first = np.unique(tt_all, return_index=True)
+        return list(zip(np.split(np.stack(xyh, axis=1), first[1:]), steps.tolist()))
 
     def densities_at(self, camera: int | Camera, poses: ArrayLike, t: int, inside: str = "blind",
                      actors: ArrayLike | None = None) -> np.ndarray:

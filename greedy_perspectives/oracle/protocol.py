@@ -96,12 +96,13 @@ class DensityOracle(Protocol):
         ...
 
     def densities(self, robot: int | Camera, states: ArrayLike, inside: str = "blind",
-                  actors: ArrayLike | None = None, altitude: float | None = None) -> np.ndarray:
+                  actors: ArrayLike | None = None, altitude: float | ArrayLike | None = None) -> np.ndarray:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (a robot index or a
         :class:`~greedy_perspectives.scenario.Camera`) from discrete states ``states (n, 4)``
         integer ``x, y, heading, t`` (cell indices, heading index in ``0..K-1``, time step); the
-        pose is the cell centre at ``altitude`` (m; ``None``: the flight altitude), the same answer
-        as :meth:`densities_at` at that pose. ``inside``: one of :data:`INSIDE_MODES`.
+        pose is the cell centre at ``altitude`` (m; ``None``: the flight altitude; an ``(n,)``
+        array: one per row), the same answer as :meth:`densities_at` at that pose. ``inside``: one
+        of :data:`INSIDE_MODES`.
         ``actors``: ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad): draw the actors there for every
         row instead of at step ``t`` of their trajectories (a predicted step). Raises
         ``ValueError`` for a bad shape, dtype, range, altitude or robot."""

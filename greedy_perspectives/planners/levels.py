@@ -9,8 +9,8 @@ on :func:`has_levels`, so they carry no if-chains of their own:
 - :func:`start_rows`: the start states of a configuration (``(N, 3)`` or ``(N, 4)`` int64);
 - :func:`build_space` / :func:`solve_space`: the MDP of one robot;
 - :func:`densities`: the oracle's answers for states with their time step in the last column.
-  Each level is one ``densities`` query of discrete states at the level's altitude (the
-  oracle's dense memo of that altitude; the flight altitude's is keyed as without levels);
+  All levels are one ``densities`` query, each state at its level's altitude (the oracle keeps
+  a dense memo per altitude; the flight altitude's is keyed as without levels);
 - :func:`poses`: states to poses ``x, y, z, yaw`` (z: the level's altitude);
 - :func:`stationary`: which actions earn the stationary reward;
 - :func:`occupied`: what a robot's trajectory reserves for the others (``planner.inter_robot``).
@@ -76,17 +76,12 @@ def index_of(states: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def densities(oracle: DensityOracle, scenario: Scenario, robot: int, states: np.ndarray) -> np.ndarray:
     """``(n, F) float32`` px/m^2 of ``robot`` from states ``(n, 4)`` ``x, y, heading, t`` or
-    ``(n, 5)`` ``x, y, level, heading, t``: one query per level (module doc)."""
+    ``(n, 5)`` ``x, y, level, heading, t``: one query, each row at its level's altitude (module doc)."""
     states = np.asarray(states, dtype=np.int64)
     if states.shape[1] == 4:
         return oracle.densities(robot, states)
-    out = np.empty((len(states), oracle.n_faces), dtype=np.float32)
-    flight = float(scenario.world.flight_altitude)
-    for lv, z in enumerate(scenario.altitudes):
-        at = states[:, 2] == lv
-        if at.any():
-            out[at] = oracle.densities(robot, states[at][:, [0, 1, 3, 4]], altitude=None if z == flight else z)
-    return out
+    altitude = np.asarray(scenario.altitudes, dtype=np.float64)[states[:, 2]]
+    return oracle.densities(robot, states[:, [0, 1, 3, 4]], altitude=altitude)
 
 
 def poses(scenario: Scenario, states: np.ndarray) -> np.ndarray:
