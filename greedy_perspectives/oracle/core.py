@@ -53,7 +53,16 @@ from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
 from .key import CACHE_ENV, CODE_FILES, RENDERER_VERSION, code_digest, default_cache_dir
-from .memo import POSED_TABLES, _pose_keys, _PosedTable, _StateTable
+from .memo import (
+    POSED_TABLES,
+    _pose_keys,
+    _PosedTable,
+    _StateTable,
+    altitude_groups,
+    by_group,
+    check_altitude,
+    memo_values,
+)
 from .pool import RenderPool
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
@@ -61,22 +70,6 @@ from .store import COMPACT_AT, ChunkStore
 __all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION", "CODE_FILES", "code_digest"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
-
-def _check_altitude(altitude: object) -> float:
-    """``altitude`` as a float (m); ``ValueError`` unless it is a finite number."""
-    if isinstance(altitude, bool) or not isinstance(altitude, (int, float, np.integer, np.floating)) \
-            or not np.isfinite(altitude):
-        raise ValueError(f"altitude must be a finite number of metres or None, got {altitude!r}")
-    return float(altitude)
-
-
-_Group = tuple[float | None, slice | np.ndarray]  # (altitude, or None for the flight altitude; rows)
-
-
-def _memo_values(table: _StateTable, states: np.ndarray) -> np.ndarray:
-    """``(n, F) float32`` of ``table`` at states ``(n, 4)`` ``x, y, heading, t`` (all known)."""
-    return table.values[states[:, 3], states[:, 0], states[:, 1], states[:, 2]]
-
 
 class RewardOracle:
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
@@ -177,8 +170,9 @@ class RewardOracle:
         if inside != "blind":
             desc["inside"] = inside
         key = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
+        # an altitude level's key is remembered with its camera's, so forget() drops every level
         if altitude is not None and altitude != self.scenario.world.flight_altitude:
-            desc["altitude"] = float(_check_altitude(altitude))
+            desc["altitude"] = check_altitude(altitude)
             level_key = hashlib.sha256(json.dumps(desc, sort_keys=True).encode()).hexdigest()
             self._camera_of_key[level_key] = key
             return level_key
@@ -201,21 +195,21 @@ class RewardOracle:
         ``check_actor_poses``) for a bad shape, dtype or range, or an altitude that is not a finite
         number."""
         camera = self.camera_of(robot)
-        states = check_states(self.scenario, states)
-        groups = self._altitude_groups(altitude, len(states))
+        st: np.ndarray = check_states(self.scenario, states)
+        groups = altitude_groups(altitude, len(st), self.scenario.world.flight_altitude)
         if actors is not None:
             poses = check_actor_poses(self.scenario, actors)
-            ts = np.unique(states[:, 3])
+            ts = np.unique(st[:, 3])
             step = self._stored_step(poses, int(ts[0]) if len(ts) == 1 else None)
             if step is None:
-                return self._by_group(groups, len(states), lambda z, rows: self._posed_densities(
-                    camera, states[rows], poses, inside, z))
-            states = np.concatenate([states[:, :3], np.full((len(states), 1), step, dtype=states.dtype)], axis=1)
+                return by_group(groups, len(st), lambda z, rows: self._posed_densities(
+                    camera, st[rows], poses, inside, z))
+            st = np.concatenate([st[:, :3], np.full((len(st), 1), step, dtype=st.dtype)], axis=1)
         tables = [self._table(camera, inside, z) for z, _ in groups]
         jobs: list[tuple[np.ndarray, int]] = []
         places: list[tuple[_StateTable, np.ndarray, int]] = []
         for (z, rows), table in zip(groups, tables):
-            for sel, tt in self._missing(table, states[rows]):
+            for sel, tt in self._missing(table, st[rows]):
                 jobs.append((state_poses(self.scenario.world, self._shape[3], sel, z), tt))
                 places.append((table, sel, tt))
         for (table, sel, tt), values in zip(places, self._render_jobs(camera, jobs, inside), strict=True):
@@ -224,35 +218,7 @@ class RewardOracle:
             full = np.concatenate([sel, np.full((len(sel), 1), tt)], axis=1)
             self._persist(table, "states", full.astype(np.int32), values)
         by_table = dict(zip((z for z, _ in groups), tables))
-        return self._by_group(groups, len(states), lambda z, rows: _memo_values(by_table[z], states[rows]))
-
-    def _altitude_groups(self, altitude: float | ArrayLike | None, n: int) -> list[_Group]:
-        """``[(altitude or None for the flight altitude, rows), ...]`` of a query of ``n`` rows:
-        one group of every row for a single altitude; for an ``(n,)`` array, one group per distinct
-        altitude in increasing order. ``ValueError`` for a wrong length or a non-finite value."""
-        flight = self.scenario.world.flight_altitude
-
-        def norm(z: float | None) -> float | None:
-            return None if z is None or z == flight else _check_altitude(z)
-
-        if altitude is None or np.ndim(altitude) == 0:
-            return [(norm(altitude), slice(None))]  # type: ignore[arg-type]
-        zs = np.asarray(altitude)
-        if zs.shape != (n,) or zs.dtype.kind not in "iuf" or not np.isfinite(zs).all():
-            raise ValueError(f"altitude must be a finite number of metres, None, or one finite number per "
-                             f"state (shape ({n},)), got shape {zs.shape} dtype {zs.dtype}")
-        return [(norm(float(z)), np.flatnonzero(zs == z)) for z in np.unique(zs)]
-
-    @staticmethod
-    def _by_group(groups: list[_Group], n: int, answer) -> np.ndarray:
-        """``answer(altitude, rows)`` of each group put in place: the whole answer for one group."""
-        if len(groups) == 1:
-            return answer(*groups[0])
-        parts = [(rows, answer(z, rows)) for z, rows in groups]
-        out = np.empty((n,) + parts[0][1].shape[1:], dtype=np.float32)
-        for rows, values in parts:
-            out[rows] = values
-        return out
+        return by_group(groups, len(st), lambda z, rows: memo_values(by_table[z], st[rows]))
 
     def _missing(self, table: _StateTable, states: np.ndarray) -> list[tuple[np.ndarray, int]]:
         """The states ``(n, 4)`` that ``table`` does not hold, as ``[(x, y, heading rows (m, 3), t),

@@ -2,14 +2,19 @@
 planners' queries), a dict per camera for continuous poses keyed by their exact float64 bytes
 (:func:`_pose_keys`: equal bytes, the same answer; ``-0.0`` and ``0.0`` are two keys), and
 tables for actors at explicit poses (at most :data:`POSED_TABLES`, least recently used dropped).
-Nothing here renders or touches the disk: :class:`~.core.RewardOracle` fills and reads them.
+Each camera has one dense table per altitude a query asks for (:func:`altitude_groups` splits a
+query by altitude; the flight altitude is ``None``, the paper's table). Nothing here renders or
+touches the disk: :class:`~.core.RewardOracle` fills and reads them.
 """
 
 from __future__ import annotations
 
-import numpy as np
+from collections.abc import Callable
 
-__all__ = ["POSED_TABLES"]
+import numpy as np
+from numpy.typing import ArrayLike
+
+__all__ = ["POSED_TABLES", "check_altitude", "altitude_groups", "by_group", "memo_values"]
 
 #: In-memory tables of explicit actor poses kept per oracle (each is one predicted step; a
 #: 15-step run with an 8-step window needs about 120; least recently used beyond are dropped).
@@ -48,3 +53,50 @@ def _pose_keys(t: int, poses: np.ndarray) -> list[bytes]:
     rows[:, 0] = float(t)
     rows[:, 1:] = poses
     return rows.view(np.dtype((np.void, rows.itemsize * 5))).ravel().tolist()
+
+
+Group = tuple[float | None, slice | np.ndarray]  # (altitude m, None for the flight altitude; rows)
+
+
+def check_altitude(altitude: object) -> float:
+    """``altitude`` as a float (m); ``ValueError`` unless it is a finite number."""
+    if isinstance(altitude, np.ndarray) and altitude.ndim == 0:
+        altitude = altitude.item()
+    if isinstance(altitude, bool) or not isinstance(altitude, (int, float, np.integer, np.floating)) \
+            or not np.isfinite(altitude):
+        raise ValueError(f"altitude must be a finite number of metres or None, got {altitude!r}")
+    return float(altitude)
+
+
+def altitude_groups(altitude: float | ArrayLike | None, n: int, flight: float) -> list[Group]:
+    """``[(altitude or None for the ``flight`` altitude, rows), ...]`` of a query of ``n`` rows:
+    one group of every row for a single altitude; for an ``(n,)`` array, one group per distinct
+    altitude in increasing order. ``ValueError`` for a wrong length or a non-finite value."""
+    def norm(z: object) -> float | None:
+        return None if z is None or z == flight else check_altitude(z)
+
+    if altitude is None or np.ndim(altitude) == 0:
+        return [(norm(altitude), slice(None))]
+    zs = np.asarray(altitude)
+    if zs.shape != (n,) or zs.dtype.kind not in "iuf" or not np.isfinite(zs).all():
+        raise ValueError(f"altitude must be a finite number of metres, None, or one finite number per "
+                         f"state (shape ({n},)), got shape {zs.shape} dtype {zs.dtype}")
+    return [(norm(float(z)), np.flatnonzero(zs == z)) for z in np.unique(zs)]
+
+
+def by_group(groups: list[Group], n: int, answer: Callable[[float | None, slice | np.ndarray], np.ndarray]
+             ) -> np.ndarray:
+    """``(n, F) float32``: ``answer(altitude, rows)`` of each group put in place (the answer
+    itself for a single group)."""
+    if len(groups) == 1:
+        return answer(*groups[0])
+    parts = [(rows, answer(z, rows)) for z, rows in groups]
+    out = np.empty((n,) + parts[0][1].shape[1:], dtype=np.float32)
+    for rows, values in parts:
+        out[rows] = values
+    return out
+
+
+def memo_values(table: _StateTable, states: np.ndarray) -> np.ndarray:
+    """``(n, F) float32`` of ``table`` at states ``(n, 4)`` ``x, y, heading, t`` (all known)."""
+    return table.values[states[:, 3], states[:, 0], states[:, 1], states[:, 2]]
