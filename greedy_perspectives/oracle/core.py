@@ -17,7 +17,7 @@ the Python sources that decide the answer (:data:`CODE_FILES`, digested by :func
 a culling or renderer edit cannot serve stale answers) and :data:`RENDERER_VERSION`. Robots with
 the same camera share entries; robots with different cameras (the shipped tilts 1.2 and 1.4) never
 do (the authors' cache, keyed by state only, shares them). Each distinct state or pose is rendered
-once per camera; within a query, misses are rendered in one batch per time step. Answers never
+once per camera; within a query, misses are rendered in one batch per time step and altitude. Answers never
 depend on the order of queries.
 
 Actors at explicit poses (``actors=``, ``(n_actors, 3)`` ``x, y, theta`` for the step, checked by
@@ -47,14 +47,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..camera import state_poses
-from ..geometry import SceneGeometry, place_actors
+from ..geometry import SceneGeometry
 from ..render.programs import shader_digest
 from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
 from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
 from .key import CACHE_ENV, CODE_FILES, RENDERER_VERSION, code_digest, default_cache_dir
 from .memo import (
-    POSED_TABLES,
     _pose_keys,
     _PosedTable,
     _StateTable,
@@ -64,6 +63,7 @@ from .memo import (
     memo_values,
 )
 from .pool import RenderPool
+from .posed import PosedActors
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
 
@@ -71,7 +71,7 @@ __all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION",
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
-class RewardOracle:
+class RewardOracle(PosedActors):
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
     ``cache_dir``: a folder, ``None`` (or ``True``) for :func:`default_cache_dir`, or ``False``
@@ -272,67 +272,6 @@ class RewardOracle:
         if not keys:
             return np.empty((0, self.n_faces), dtype=np.float32)
         return np.stack([table.poses[k] for k in keys]).astype(np.float32, copy=False)
-
-    # -- actors at explicit poses ---------------------------------------------------------------
-
-    def _stored_step(self, actors: np.ndarray, prefer: int | None = None) -> int | None:
-        """A step whose stored actor poses equal ``actors (A, 3)`` exactly: ``prefer`` (the queried
-        step) if it is one, else the first; None if there is none."""
-        same = np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
-        if prefer is not None and prefer in same:
-            return int(prefer)
-        return int(same[0]) if len(same) else None
-
-    def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str,
-                     altitude: float | None = None) -> _PosedTable:
-        key = (self.camera_key(camera, inside, altitude), actors.tobytes())
-        table = self._posed.get(key)
-        if table is None:
-            table = self._posed[key] = _PosedTable(self._shape[1:], self.n_faces)
-            while len(self._posed) > POSED_TABLES:
-                self._posed.popitem(last=False)
-        else:
-            self._posed.move_to_end(key)
-        return table
-
-    def _render_posed(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
-        t0 = time.perf_counter()
-        tris, corners = place_actors(self.scenario.actors, actors)
-        counts = self.renderer.counts_posed(camera, poses, tris, corners, inside=inside)
-        self.stats.render_seconds += time.perf_counter() - t0
-        self.stats.render_calls += 1
-        return (counts * camera.count_scale / self.face_areas).astype(np.float32)
-
-    def _posed_densities(self, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str,
-                         altitude: float | None) -> np.ndarray:
-        """:meth:`densities` for actors at poses that are no stored step (states already checked)."""
-        table = self._posed_table(camera, actors, inside, altitude)
-        x, y, h = states[:, 0], states[:, 1], states[:, 2]
-        known = table.index[x, y, h] >= 0
-        n_missing = int((~known).sum())
-        self.stats.hits += len(states) - n_missing
-        self.stats.misses += n_missing
-        if n_missing:
-            sel = np.unique(states[~known][:, :3], axis=0)
-            poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
-            values = self._render_posed(camera, poses, actors, inside)
-            table.index[sel[:, 0], sel[:, 1], sel[:, 2]] = len(table.values) + np.arange(len(sel))
-            table.values = np.concatenate([table.values, values])
-        return table.values[table.index[x, y, h]]
-
-    def _posed_densities_at(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
-        """:meth:`densities_at` for actors at poses that are no stored step (poses already checked)."""
-        table = self._posed_table(camera, actors, inside)
-        keys = [p.tobytes() for p in poses]
-        missing = list(dict.fromkeys(k for k in keys if k not in table.poses))
-        n_hits = sum(k in table.poses for k in keys)
-        self.stats.hits += n_hits
-        self.stats.misses += len(keys) - n_hits
-        if missing:
-            first = {k: i for i, k in reversed(list(enumerate(keys)))}
-            values = self._render_posed(camera, poses[[first[k] for k in missing]], actors, inside)
-            table.poses.update(zip(missing, values))
-        return np.stack([table.poses[k] for k in keys]) if keys else np.zeros((0, self.n_faces), np.float32)
 
     def image(self, camera: int | Camera, pose: ArrayLike, t: int, size: tuple[int, int] | None = None,
               inside: str = "blind") -> np.ndarray:

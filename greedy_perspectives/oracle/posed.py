@@ -1,0 +1,111 @@
+"""The oracle's answers for actors at explicit poses that are no stored step of their trajectories
+(a receding-horizon planner's predictions): :class:`PosedActors`, a part of
+:class:`~.core.RewardOracle` (module doc there: keys, bounds, the stored-step shortcut).
+
+Each pose set gets an in-memory table per camera key (and altitude), at most
+:data:`~.memo.POSED_TABLES` of them, least recently used dropped; nothing is written to disk.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import OrderedDict
+from typing import TYPE_CHECKING, Protocol
+
+import numpy as np
+
+from ..camera import state_poses
+from ..geometry import place_actors
+from .memo import POSED_TABLES, _PosedTable
+
+if TYPE_CHECKING:
+    from ..render.renderer import Renderer
+    from ..scenario import Camera, Scenario
+    from .protocol import OracleStats
+
+__all__ = ["PosedActors"]
+
+
+class _Oracle(Protocol):
+    """What :class:`PosedActors` uses of the oracle it is part of."""
+
+    scenario: Scenario
+    stats: OracleStats
+    _posed: OrderedDict[tuple[str, bytes], _PosedTable]
+    _stored_actors: np.ndarray  # (T, A, 3)
+    _shape: tuple[int, int, int, int]  # (T, nx, ny, K)
+
+    @property
+    def n_faces(self) -> int: ...
+    @property
+    def face_areas(self) -> np.ndarray: ...
+    @property
+    def renderer(self) -> Renderer: ...
+    def camera_key(self, camera: Camera, inside: str = "blind", altitude: float | None = None) -> str: ...
+    def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str,
+                     altitude: float | None = None) -> _PosedTable: ...
+    def _render_posed(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray: ...
+
+
+class PosedActors:
+    """Queries with the actors at explicit poses (part of :class:`~.core.RewardOracle`)."""
+
+    def _stored_step(self: _Oracle, actors: np.ndarray, prefer: int | None = None) -> int | None:
+        """A step whose stored actor poses equal ``actors (A, 3)`` exactly: ``prefer`` (the queried
+        step) if it is one, else the first; None if there is none."""
+        same = np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
+        if prefer is not None and prefer in same:
+            return int(prefer)
+        return int(same[0]) if len(same) else None
+
+    def _posed_table(self: _Oracle, camera: Camera, actors: np.ndarray, inside: str,
+                     altitude: float | None = None) -> _PosedTable:
+        key = (self.camera_key(camera, inside, altitude), actors.tobytes())
+        table = self._posed.get(key)
+        if table is None:
+            table = self._posed[key] = _PosedTable(self._shape[1:], self.n_faces)
+            while len(self._posed) > POSED_TABLES:
+                self._posed.popitem(last=False)
+        else:
+            self._posed.move_to_end(key)
+        return table
+
+    def _render_posed(self: _Oracle, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray:
+        t0 = time.perf_counter()
+        tris, corners = place_actors(self.scenario.actors, actors)
+        counts = self.renderer.counts_posed(camera, poses, tris, corners, inside=inside)
+        self.stats.render_seconds += time.perf_counter() - t0
+        self.stats.render_calls += 1
+        return (counts * camera.count_scale / self.face_areas).astype(np.float32)
+
+    def _posed_densities(self: _Oracle, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str,
+                         altitude: float | None) -> np.ndarray:
+        """:meth:`densities` for actors at poses that are no stored step (states already checked)."""
+        table = self._posed_table(camera, actors, inside, altitude)
+        x, y, h = states[:, 0], states[:, 1], states[:, 2]
+        known = table.index[x, y, h] >= 0
+        n_missing = int((~known).sum())
+        self.stats.hits += len(states) - n_missing
+        self.stats.misses += n_missing
+        if n_missing:
+            sel = np.unique(states[~known][:, :3], axis=0)
+            poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
+            values = self._render_posed(camera, poses, actors, inside)
+            table.index[sel[:, 0], sel[:, 1], sel[:, 2]] = len(table.values) + np.arange(len(sel))
+            table.values = np.concatenate([table.values, values])
+        return table.values[table.index[x, y, h]]
+
+    def _posed_densities_at(self: _Oracle, camera: Camera, poses: np.ndarray, actors: np.ndarray,
+                            inside: str) -> np.ndarray:
+        """:meth:`densities_at` for actors at poses that are no stored step (poses already checked)."""
+        table = self._posed_table(camera, actors, inside)
+        keys = [p.tobytes() for p in poses]
+        missing = list(dict.fromkeys(k for k in keys if k not in table.poses))
+        n_hits = sum(k in table.poses for k in keys)
+        self.stats.hits += n_hits
+        self.stats.misses += len(keys) - n_hits
+        if missing:
+            first = {k: i for i, k in reversed(list(enumerate(keys)))}
+            values = self._render_posed(camera, poses[[first[k] for k in missing]], actors, inside)
+            table.poses.update(zip(missing, values))
+        return np.stack([table.poses[k] for k in keys]) if keys else np.zeros((0, self.n_faces), np.float32)
