@@ -33,3 +33,15 @@ def test_altitude_record_keys_and_counts():
     assert r["states_ratio"] > 1.5 and r["rendered_ratio"] > 1.5
     assert r["states_ratio"] == round(r["levels"]["states"] / r["single"]["states"], 3)
     assert 0 < r["single"]["rendered"] < r["levels"]["rendered"]
+
+
+def test_the_cli_line_names_the_processes_and_both_ratios():
+    from greedy_perspectives.cli.bench import _altitude_line
+
+    rec = {"scenario": "split", "start": 0, "altitudes": [3.0, 5.0, 7.0], "single_cold_seconds": 3.145,
+           "levels_cold_seconds": 8.344, "ratio": 2.671, "render_processes": 2, "target_ratio": 3.0,
+           "one_process": {"ratio": 3.428}, "rendered_ratio": 3.365}
+    assert _altitude_line(rec) == (
+        "altitude split start 0: cold 3.15 s at one altitude, 8.34 s at 3/5/7 m: 2.67x with 2 render processes, "
+        "as plan does (target <= 3x); one process 3.43x; views rendered 3.37x")
+    assert "with 1 render process, as plan does" in _altitude_line({**rec, "render_processes": 1})

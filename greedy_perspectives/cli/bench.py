@@ -99,7 +99,8 @@ def bench_plan_cmd(name: str, start: int, rounds: int, as_json: bool, output: st
 def _altitude_line(res: dict) -> str:
     return (f"altitude {res['scenario']} start {res['start']}: cold {res['single_cold_seconds']:.2f} s at one "
             f"altitude, {res['levels_cold_seconds']:.2f} s at {'/'.join(f'{z:g}' for z in res['altitudes'])} m: "
-            f"{res['ratio']:.2f}x with {res['render_processes']} render process(es), as plan does (target <= "
+            f"{res['ratio']:.2f}x with {res['render_processes']} render "
+            f"{'process' if res['render_processes'] == 1 else 'processes'}, as plan does (target <= "
             f"{res['target_ratio']:g}x); one process {res['one_process']['ratio']:.2f}x; views rendered "
             f"{res['rendered_ratio']:.2f}x")
 
