@@ -13,9 +13,8 @@ Contract:
   **equal bit for bit** to ``Renderer.counts(camera, poses_i, t_i, inside=inside)`` in this process:
   each job is one ``counts`` call on either side, and a view's count never depends on which other
   views share its batch (the renderer's contract, tested against the full-frame reference).
-- Scheduling: jobs go out largest first (ties: lower index, :func:`job_order`); the helper is
-  kept :data:`HELPER_QUEUE` jobs ahead (so it never waits for this process to finish a job of its
-  own before it gets the next), and this process takes the next job otherwise. Who renders a job depends on timing,
+- Scheduling: jobs go out largest first (ties: lower index, :func:`job_order`); the helper takes
+  the next one whenever it is free, this process otherwise. Who renders a job depends on timing,
   the answer does not (each job's counts are the same on either side), so results stay
   deterministic while a helper that is still starting or slowed by other load simply takes fewer.
 - A job list with one job, or fewer than :data:`MIN_POSES` poses in all, is rendered here alone
@@ -42,16 +41,13 @@ import numpy as np
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 
-__all__ = ["RenderPool", "job_order", "auto_render_processes", "MIN_POSES", "HELPER_QUEUE", "HELPER_LP_THREADS"]
+__all__ = ["RenderPool", "job_order", "auto_render_processes", "MIN_POSES", "HELPER_LP_THREADS"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
 #: Below this many poses in one query the pool renders here alone (a round trip through the pipe
 #: and the other process costs about 1 ms; 2,000 culled views cost about 20 ms).
 MIN_POSES = 2000
-#: Jobs handed to the helper before its answers are read: with 2 it starts its next job while
-#: this process is still inside one of its own, instead of waiting for it to look.
-HELPER_QUEUE = 2
 #: ``LP_NUM_THREADS`` of the helper process (llvmpipe's rasteriser threads) unless the
 #: environment sets it: see docs/performance.md for the measurement that chose it.
 HELPER_LP_THREADS = "1"
@@ -124,7 +120,7 @@ class RenderPool:
         theirs.close()
         self._conn = Connection(mine.detach())
         self._conn.send((geometry, backend, reduction))
-        self._ready = False  # the helper has said "ready" (its renderer exists)
+        self._free = False  # the helper waits for a job (it says "ready" first)
         self.jobs_there = 0  # jobs the helper rendered (for stats and tests)
 
     @property
@@ -134,34 +130,32 @@ class RenderPool:
 
     def counts(self, camera: Camera, jobs: list[Job], inside: str, render: Render) -> list[np.ndarray]:
         """Counts of every job (the module's contract); ``render(camera, poses, t, inside)`` renders
-        a job in this process. Jobs go out in :func:`job_order`; the helper is kept
-        :data:`HELPER_QUEUE` jobs ahead once it is ready (so a helper still starting, or slowed by
-        other load, takes fewer) and this process takes the next one otherwise."""
+        a job in this process. Jobs go out in :func:`job_order`; the helper takes the next one
+        whenever it is free (so a helper still starting, or slowed by other load, takes fewer) and
+        this process takes the next one otherwise."""
         total = sum(len(p) for p, _ in jobs)
         if len(jobs) < 2 or total < MIN_POSES or not self.alive:
             return [render(camera, p, t, inside) for p, t in jobs]
         pending = deque(job_order([len(p) for p, _ in jobs]))
         out: dict[int, np.ndarray] = {}
-        sent: deque[int] = deque()  # jobs handed to the helper, in the order it answers them
-        while pending or sent:
-            if self.alive and self._ready and len(sent) < HELPER_QUEUE and pending:
-                job = pending.popleft()
-                if self._send((job, camera, *jobs[job], inside)):
-                    sent.append(job)
-                else:
-                    pending.appendleft(job)
+        busy: int | None = None  # the job the helper is rendering
+        while pending or busy is not None:
+            if busy is None and self._free and pending:
+                busy = pending.popleft()
+                if not self._send((busy, camera, *jobs[busy], inside)):
+                    pending.appendleft(busy)
+                    busy = None
                 continue
-            if sent and (not pending or self._conn.poll(0)):
-                job = sent.popleft()
-                answer = self._receive(job)  # blocks only when nothing is left to render here
-                if answer is None:  # the helper failed: its jobs come back here
-                    pending.extendleft(reversed([job, *sent]))
-                    sent.clear()
+            if busy is not None and (not pending or self._conn.poll(0)):
+                answer = self._receive(busy)  # blocks only when nothing is left to render here
+                if answer is None:  # the helper failed: its job comes back here
+                    pending.appendleft(busy)
                 else:
-                    out[job] = answer
+                    out[busy] = answer
                     self.jobs_there += 1
+                busy = None
                 continue
-            if not self._ready and self.alive and self._conn.poll(0):
+            if busy is None and not self._free and self.alive and self._conn.poll(0):
                 self._receive(None)  # the helper's "ready"
                 continue
             i = pending.popleft()
@@ -171,6 +165,7 @@ class RenderPool:
     def _send(self, msg: tuple) -> bool:
         try:
             self._conn.send(msg)
+            self._free = False
             return True
         except (OSError, ValueError) as exc:
             self._fail(f"cannot reach it ({exc})")
@@ -182,11 +177,12 @@ class RenderPool:
             while True:
                 kind, job_id, payload = self._conn.recv()
                 if kind == "ready":
-                    self._ready = True
+                    self._free = True
                     if job is None:
                         return None
                     continue
                 if kind == "ok" and job_id == job:
+                    self._free = True
                     return payload
                 self._fail(str(payload) if kind == "error" else f"unexpected message {kind!r}")
                 return None
