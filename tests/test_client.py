@@ -165,6 +165,9 @@ def test_states_at_an_altitude_level_over_http_equal_the_in_process_oracle(serve
         ref = reference["split"].densities(0, states, altitude=z)
         assert ref.sum() > 0 and not np.array_equal(ref, reference["split"].densities(0, states))
         assert np.array_equal(sup.bits(server.client.densities(0, states, altitude=z)), sup.bits(ref))
+    with pytest.raises(ValueError, match=rf"altitude must be a number or one per state \(shape \({len(states)},\)\), "
+                       r"got shape \(2,\)"):
+        server.client.densities(0, states, altitude=[3.0, 7.0])
     per_row = np.where(np.arange(len(states)) % 2 == 0, 3.0, 7.0)
     assert np.array_equal(sup.bits(server.client.densities(0, states, altitude=per_row)),
                           sup.bits(reference["split"].densities(0, states, altitude=per_row)))

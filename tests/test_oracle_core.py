@@ -117,6 +117,19 @@ def test_one_altitude_per_row_equals_a_query_per_altitude(split, split_renderer,
         assert np.array_equal(mixed[z == 5.0], o.densities(0, st[z == 5.0]))  # 5 m: the flight altitude
 
 
+def test_actors_at_explicit_poses_with_one_altitude_per_row_equal_densities_at(split, split_renderer):
+    st = states_near_actors(split, (6,), 20, seed=10)
+    moved = np.stack([a.trajectory[6] for a in split.actors])
+    moved[:, :2] += (1.5, 1.0)  # no stored step: the posed tables answer
+    z = np.where(np.arange(len(st)) % 2 == 0, 3.0, 7.0)
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        got = o.densities(0, st, actors=moved, altitude=z)
+        for v in (3.0, 7.0):
+            poses = state_poses(split.world, split.motion.headings, st[z == v, :3], altitude=v)
+            assert np.array_equal(got[z == v], o.densities_at(0, poses, 6, actors=moved))
+        assert got.sum() > 0 and not np.array_equal(got, o.densities(0, st, altitude=z))  # the move shows
+
+
 @pytest.mark.parametrize("altitude", [np.array([3.0, np.nan]), np.array([3.0]), np.array([[3.0, 5.0]]),
                                       np.array(["3", "5"])])
 def test_a_bad_altitude_array_raises_value_error(split, altitude):

@@ -17,8 +17,8 @@ the Python sources that decide the answer (:data:`CODE_FILES`, digested by :func
 a culling or renderer edit cannot serve stale answers) and :data:`RENDERER_VERSION`. Robots with
 the same camera share entries; robots with different cameras (the shipped tilts 1.2 and 1.4) never
 do (the authors' cache, keyed by state only, shares them). Each distinct state or pose is rendered
-once per camera; within a query, misses are rendered in one batch per time step and altitude. Answers never
-depend on the order of queries.
+once per camera; within a query, misses are rendered in one batch per time step and altitude.
+Answers never depend on the order of queries.
 
 Actors at explicit poses (``actors=``, ``(n_actors, 3)`` ``x, y, theta`` for the step, checked by
 :func:`~greedy_perspectives.scenario.check_actor_poses`; a predicted step of a receding-horizon

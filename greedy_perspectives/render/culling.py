@@ -34,6 +34,11 @@ class ViewCull:
     max_w: np.ndarray  # (n,) float64 clip w of the farthest visible actor corner, plus a margin
 
 
+def _near_eps(near: float) -> float:
+    """The near plane the culling tests against (m): a hair inside the camera's, so a corner on it counts."""
+    return near * (1.0 - 1e-6)
+
+
 def cull_views(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], near: float) -> ViewCull:
     """Cull views ``mvp (n, 4, 4)`` against actor boxes ``corners (n_actors, 8, 3)`` for an image ``size``.
 
@@ -66,7 +71,7 @@ def sphere_outside(mvp: np.ndarray, corners: np.ndarray, near: float) -> np.ndar
     radius = np.sqrt(((corners - centre[:, None]) ** 2).sum(axis=-1)).max(axis=1) * (1.0 + 1e-6) + 1e-9  # (A,)
     r0, r1, r3 = mvp[:, 0], mvp[:, 1], mvp[:, 3]  # (n, 4) rows of clip x, y, w
     planes = np.stack([r3 - r0, r3 + r0, r3 - r1, r3 + r1, r3], axis=1)  # (n, 5, 4): plane . (p, 1) >= 0 inside
-    planes[:, 4, 3] -= near * (1.0 - 1e-6)
+    planes[:, 4, 3] -= _near_eps(near)
     norm = np.sqrt((planes[..., :3] ** 2).sum(axis=-1))  # (n, 5)
     dist = planes[..., :3] @ centre.T + planes[..., 3:4]  # (n, 5, A)
     return (dist < -radius[None, None, :] * norm[..., None]).any(axis=1)
@@ -79,7 +84,7 @@ def _cull_corners(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], n
     hom = np.concatenate([corners, np.ones(corners.shape[:-1] + (1,))], axis=-1)  # (A, 8, 4)
     clip = np.matmul(hom[None], np.transpose(mvp, (0, 2, 1))[:, None])  # (n, A, 8, 4)
     w = clip[..., 3]
-    near_eps = near * (1.0 - 1e-6)
+    near_eps = _near_eps(near)
     d = w - near_eps
     front = d > 0  # (n, A, 8)
 
@@ -130,9 +135,6 @@ def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int,
     are also merged when their bounding box adds at most ``slack`` pixels (one more scissored
     pass costs about as much as that many pixels). Deterministic: the input order decides ties.
     """
-    if len(rects) == 1:  # most views show one actor
-        x0, y0, x1, y1 = rects[0].tolist()
-        return [(x0, y0, x1 - x0, y1 - y0)]
     boxes = [list(map(int, r)) for r in rects]
     merged = True
     while merged and len(boxes) > 1:
