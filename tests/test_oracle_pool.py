@@ -1,5 +1,5 @@
-"""The second render process (oracle/pool.py): the job order, answers equal bit for bit to one
-process, and a helper that dies mid-run.
+"""The second render process (oracle/pool.py): the job order and pieces, answers equal bit for bit
+to one process, the helper's start with the oracle, and a helper that dies mid-run.
 
 Each test that renders in two processes starts a real helper (``python -m``, its own EGL context;
 about 1 s) and compares against a one-process oracle on the same states.
@@ -39,6 +39,7 @@ def test_two_processes_answer_bit_for_bit_as_one(split):
     with RewardOracle(split, cache_dir=False, quiet=True) as one:
         want = [one.densities(r, st) for r in (0, 1)]  # tilt 1.2 and 1.4
     with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()  # so that it takes some of these small queries
         got = [two.densities(r, st) for r in (0, 1)]
         assert two._pool is not None and two._pool.jobs_there > 0  # the helper did render
         assert two.stats.render_calls == 2 * split.horizon
@@ -51,6 +52,7 @@ def test_a_plan_with_two_render_processes_equals_the_plan_with_one(split):
     with RewardOracle(split, cache_dir=False, quiet=True) as one:
         a = plan("sequential", split, one, start=0)
     with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
         b = plan("sequential", split, two, start=0)
         assert two._pool is not None and two._pool.jobs_there > 0
     assert np.array_equal(a.view_reward, b.view_reward)
@@ -92,3 +94,46 @@ def test_small_queries_stay_in_this_process_and_close_is_idempotent(split):
 def test_render_processes_other_than_1_or_2_is_a_value_error(split, bad):
     with pytest.raises(ValueError, match="render_processes must be 1 or 2"):
         RewardOracle(split, cache_dir=False, render_processes=bad)
+
+
+def test_jobs_are_cut_into_equal_pieces_of_at_most_total_over_PIECES_poses():
+    from greedy_perspectives.oracle.pool import MIN_PIECE, PIECES, job_pieces
+
+    assert (PIECES, MIN_PIECE) == (32, 1000)
+    # total 8,100: the cap is MIN_PIECE = 1,000 poses
+    assert job_pieces([5000, 100, 3000]) == [(0, 0, 1000), (0, 1000, 2000), (0, 2000, 3000), (0, 3000, 4000),
+                                             (0, 4000, 5000), (1, 0, 100), (2, 0, 1000), (2, 1000, 2000),
+                                             (2, 2000, 3000)]
+    # Split's whole sweep: 15 steps of 7,200 states, cap ceil(108,000 / 32) = 3,375: three parts each
+    pieces = job_pieces([7200] * 15)
+    assert len(pieces) == 45 and pieces[:3] == [(0, 0, 2400), (0, 2400, 4800), (0, 4800, 7200)]
+    # a part that does not divide: the later parts are one longer
+    assert job_pieces([2501]) == [(0, 0, 833), (0, 833, 1667), (0, 1667, 2501)]
+    assert job_pieces([]) == []
+
+
+def test_pieces_of_cut_jobs_come_back_in_order_equal_to_one_process(split):
+    nx, ny = split.world.shape
+    g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(split.motion.headings), (2, 9), indexing="ij"),
+                 axis=-1).reshape(-1, 4)
+    g = g[(g[:, 0] + g[:, 1]) % 4 == 0]  # two steps of 1,800 states: 2 pieces each
+    assert len(g) == 3600
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(2, g)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        got = two.densities(2, g)
+        assert two._pool is not None and two._pool.jobs_there > 0
+        assert two.stats.render_calls == 2  # one call per job, whatever its pieces
+    assert np.array_equal(want, got) and (want > 0).any()
+
+
+def test_the_helper_starts_with_the_oracle_and_one_still_starting_is_not_waited_for(split):
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        assert one._pool is None and not one.wait_for_render_helper(timeout=0.1)
+    two = RewardOracle(split, cache_dir=False, quiet=True, render_processes=2)
+    pool = two._pool
+    assert pool is not None and pool.alive  # started before any query
+    proc = pool._proc
+    two.close()  # long before its start-up (about 1 s) is over: ended, not waited for
+    assert not pool.alive and proc.returncode is not None

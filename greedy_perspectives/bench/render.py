@@ -150,7 +150,10 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
     """Every state of every time step of ``name`` for robot 1's camera, as one oracle query (no
     disk cache), with one and with two render processes, interleaved over ``rounds``: medians of
     states/s, their ratio and whether the answers were equal bit for bit. The helper's start-up is
-    not timed (a warm-up query starts it), as the planner's oracle lives for many queries."""
+    not timed, as the planner's oracle lives for many queries: the helper is ready and both
+    processes have rendered a warm-up query before the timed one (before, the warm-up query ran in
+    this process alone and did not wait for the helper, so the timed query paid part of its start-up
+    and its first shader compiles)."""
     from ..oracle import RewardOracle
 
     sc = scenario_mod.load(name)
@@ -162,7 +165,10 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
     for _ in range(rounds):
         for procs in (1, 2):
             with RewardOracle(sc, cache_dir=False, backend=backend, quiet=True, render_processes=procs) as o:
-                o.densities(1, g[::97])  # warm up: context, shaders, the helper
+                # warm up both processes (context, shaders) on robot 0's camera, whose memo the
+                # timed query of robot 1's camera does not use
+                o.wait_for_render_helper()
+                o.densities(0, g[::23])
                 t0 = time.perf_counter()
                 answers[procs] = o.densities(1, g)
                 seconds = time.perf_counter() - t0

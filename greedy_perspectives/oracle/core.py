@@ -80,7 +80,8 @@ class RewardOracle(PosedActors):
     owned by the oracle (close it with :meth:`close` or use the oracle as a context manager).
     ``renderer``: use this renderer instead (it must draw the same geometry); the oracle does not
     close it. ``quiet``: log no warnings. ``render_processes=2``: a query's misses of several time
-    steps are rendered half in a helper process (:mod:`.pool`; the same answers bit for bit).
+    steps are rendered in this process and a helper process (:mod:`.pool`; the same answers bit
+    for bit), which starts with the oracle.
     """
 
     def __init__(self, scenario: Scenario, cache_dir: str | os.PathLike | None | bool = None,
@@ -117,6 +118,8 @@ class RewardOracle(PosedActors):
         self._code_digest = code_digest()
         nx, ny = scenario.world.shape
         self._shape = (scenario.horizon, nx, ny, scenario.motion.headings)  # (T, nx, ny, K)
+        if render_processes == 2:  # started now, so that it is ready by the first large query
+            self._pool = RenderPool(self.geometry, backend=backend, reduction=reduction)
 
     # -- properties -----------------------------------------------------------------------------
 
@@ -233,7 +236,9 @@ class RewardOracle(PosedActors):
         self.stats.misses += n_missing
         if not n_missing:
             return []
-        flat = np.unique(np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape))
+        mark = np.zeros(table.known.size, dtype=bool)  # a mask over the memo: sorted and unique in one pass
+        mark[np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape)] = True
+        flat = np.flatnonzero(mark)
         tt_all, *xyh = np.unravel_index(flat, self._shape)
         steps, first = np.unique(tt_all, return_index=True)
         return list(zip(np.split(np.stack(xyh, axis=1), first[1:]), steps.tolist()))
@@ -297,8 +302,6 @@ class RewardOracle(PosedActors):
     def _render_jobs(self, camera: Camera, jobs: list[tuple[np.ndarray, int]], inside: str) -> list[np.ndarray]:
         """Densities of each ``(poses, t)`` job (both processes with ``render_processes=2``)."""
         t0 = time.perf_counter()
-        if self._render_processes == 2 and len(jobs) > 1 and self._pool is None:
-            self._pool = RenderPool(self.geometry, backend=self._backend, reduction=self._reduction)
 
         def here(cam: Camera, poses: np.ndarray, t: int, ins: str) -> np.ndarray:
             return self.renderer.counts(cam, poses, t, inside=ins)
@@ -405,6 +408,12 @@ class RewardOracle(PosedActors):
                 del self._posed[posed_key]
 
     # -- lifetime -------------------------------------------------------------------------------
+
+    def wait_for_render_helper(self, timeout: float = 60.0) -> bool:
+        """Block until the helper render process of ``render_processes=2`` is ready (at most
+        ``timeout`` s); whether it is. For benchmarks that time queries without its start-up:
+        queries never wait for it (this process renders until the helper is ready)."""
+        return self._pool is not None and self._pool.wait_ready(timeout)
 
     def close(self) -> None:
         """Release the renderer if the oracle owns it (the cache is already on disk); idempotent."""

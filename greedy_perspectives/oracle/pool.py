@@ -1,27 +1,36 @@
 """A second render process, so that one query uses both cores.
 
-llvmpipe rasterises on ``LP_NUM_THREADS`` threads, but the CPU culling, the draw submission and the
-count reduction of :meth:`~greedy_perspectives.render.Renderer.counts` run on one Python thread.
-:class:`RenderPool` keeps one helper process (``python -c``, its own EGL context, its own
-:class:`~greedy_perspectives.render.Renderer` of the same :class:`~greedy_perspectives.geometry.SceneGeometry`)
-and renders a query's independent batches (one per time step) in both processes.
+With ``LP_NUM_THREADS=0`` (the default of :mod:`greedy_perspectives.render.context`) llvmpipe
+rasterises on the calling thread, so one :meth:`~greedy_perspectives.render.Renderer.counts` call
+uses one core. :class:`RenderPool` keeps one helper process (``python -c``, its own EGL context, its
+own :class:`~greedy_perspectives.render.Renderer` of the same
+:class:`~greedy_perspectives.geometry.SceneGeometry`) and renders a query's pieces in both processes.
 
 Contract:
 
 - :meth:`RenderPool.counts` takes ``jobs``, a list of ``(poses (n_i, 4) float64 x, y, z, yaw in m,
   m, m, rad; t)``, and returns the ``(n_i, n_faces) int64`` pixel counts of each job, in job order,
   **equal bit for bit** to ``Renderer.counts(camera, poses_i, t_i, inside=inside)`` in this process:
-  each job is one ``counts`` call on either side, and a view's count never depends on which other
+  each piece is one ``counts`` call on either side, and a view's count never depends on which other
   views share its batch (the renderer's contract, tested against the full-frame reference).
-- Scheduling: jobs go out largest first (ties: lower index, :func:`job_order`); the helper takes
-  the next one whenever it is free, this process otherwise. Who renders a job depends on timing,
-  the answer does not (each job's counts are the same on either side), so results stay
-  deterministic while a helper that is still starting or slowed by other load simply takes fewer.
+- Pieces: a job longer than ``total / PIECES`` poses (and than :data:`MIN_PIECE`) is cut into
+  equal consecutive parts (:func:`job_pieces`); a job's counts are its pieces' counts in order.
+- Scheduling: pieces go out largest first (ties: lower index, :func:`job_order`). A feeder thread
+  hands the helper the next piece as soon as it has answered the last one, and this thread renders
+  the next one whenever it is free. Who renders a piece depends on timing, the answer does not, so
+  results stay deterministic while a helper that is still starting or slowed by other load simply
+  takes fewer. The helper has one piece at a time (two outstanding pieces could deadlock: both
+  processes blocked sending more than a socket buffer holds).
+- Start-up: the helper starts with the pool (:class:`~greedy_perspectives.oracle.RewardOracle`
+  makes the pool when it is made, with ``render_processes=2``), so its start-up (about 0.8 s:
+  imports, EGL context, shaders) overlaps this process's own work; no query waits for it.
+  :meth:`RenderPool.wait_ready` does (benchmarks that time queries without the start-up).
 - A job list with one job, or fewer than :data:`MIN_POSES` poses in all, is rendered here alone
   (the round trip costs more than it saves).
-- If the helper dies or answers with an error, the pool is closed, its job is rendered here
+- If the helper dies or answers with an error, the pool is closed, its piece is rendered here
   (the same answer) and a warning goes to the ``greedy_perspectives.oracle`` logger.
-- ``close()`` is idempotent; the helper also ends when this process does (its pipe closes).
+- ``close()`` is idempotent; a helper still starting is killed after :data:`_STARTING_WAIT`
+  seconds rather than waited for; the helper also ends when this process does (its pipe closes).
 """
 
 from __future__ import annotations
@@ -31,6 +40,7 @@ import os
 import socket
 import subprocess
 import sys
+import threading
 from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
@@ -41,7 +51,7 @@ import numpy as np
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 
-__all__ = ["RenderPool", "job_order", "auto_render_processes", "MIN_POSES", "HELPER_LP_THREADS"]
+__all__ = ["RenderPool", "job_order", "job_pieces", "auto_render_processes", "MIN_POSES", "HELPER_LP_THREADS"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
@@ -55,6 +65,17 @@ HELPER_LP_THREADS = "1"
 #: The helper process's program (``python -c``; ``-m`` of this module would import it twice).
 _HELPER_MAIN = ("import sys; from multiprocessing.connection import Connection; "
                 "from greedy_perspectives.oracle.pool import _serve; _serve(Connection(int(sys.argv[1])))")
+
+#: Pieces per query: a job longer than ``total / PIECES`` poses (and than :data:`MIN_PIECE`) is cut
+#: into pieces, so that the last pieces, which decide how long one process waits for the other,
+#: are small. Each piece is one ``Renderer.counts`` call (a few ms of fixed cost).
+PIECES = 32
+#: Poses: no job is cut into pieces shorter than this.
+MIN_PIECE = 1000
+#: Seconds: how often the feeder looks for the helper's "ready" (and whether the query ended).
+_READY_POLL = 0.005
+#: Seconds ``close()`` waits for a helper that has not said "ready" before it is killed.
+_STARTING_WAIT = 0.2
 
 Job = tuple[np.ndarray, int]
 Render = Callable[[Camera, np.ndarray, int, str], np.ndarray]
@@ -72,6 +93,37 @@ def job_order(sizes: Sequence[int]) -> list[int]:
     """The order jobs are handed out in: largest first, ties by lower index (longest-processing-
     time-first list scheduling: the last jobs, which decide who waits, are the smallest)."""
     return sorted(range(len(sizes)), key=lambda i: (-int(sizes[i]), i))
+
+
+def job_pieces(sizes: Sequence[int]) -> list[tuple[int, int, int]]:
+    """``(job, start, stop)`` pieces of jobs of ``sizes`` poses, in job order: each job cut into
+    equal parts of at most ``max(MIN_PIECE, ceil(total / PIECES))`` poses (the first parts one
+    longer where it does not divide)."""
+    cap = max(MIN_PIECE, -(-sum(sizes) // PIECES))
+    out = []
+    for job, n in enumerate(sizes):
+        parts = max(1, -(-n // cap))
+        bounds = [n * k // parts for k in range(parts + 1)]
+        out += [(job, a, b) for a, b in zip(bounds[:-1], bounds[1:])]
+    return out
+
+
+class _Work:
+    """The pieces of one query still to render (a queue two threads take from) and the answers."""
+
+    def __init__(self, order: deque[int]):
+        self._order = order
+        self._lock = threading.Lock()
+        self.done: dict[int, np.ndarray] = {}
+        self.stop = threading.Event()  # this thread has taken its last piece
+
+    def next(self) -> int | None:
+        with self._lock:
+            return self._order.popleft() if self._order else None
+
+    def give_back(self, i: int) -> None:
+        with self._lock:
+            self._order.appendleft(i)
 
 
 def _serve(conn: Connection) -> None:
@@ -130,37 +182,61 @@ class RenderPool:
 
     def counts(self, camera: Camera, jobs: list[Job], inside: str, render: Render) -> list[np.ndarray]:
         """Counts of every job (the module's contract); ``render(camera, poses, t, inside)`` renders
-        a job in this process. Jobs go out in :func:`job_order`; the helper takes the next one
-        whenever it is free (so a helper still starting, or slowed by other load, takes fewer) and
-        this process takes the next one otherwise."""
+        a piece in this process. The jobs are cut into :func:`job_pieces`, which go out in
+        :func:`job_order`: a feeder thread hands the helper the next piece as soon as it answers,
+        and this thread renders the next one whenever it is free."""
         total = sum(len(p) for p, _ in jobs)
         if len(jobs) < 2 or total < MIN_POSES or not self.alive:
             return [render(camera, p, t, inside) for p, t in jobs]
-        pending = deque(job_order([len(p) for p, _ in jobs]))
-        out: dict[int, np.ndarray] = {}
-        busy: int | None = None  # the job the helper is rendering
-        while pending or busy is not None:
-            if busy is None and self._free and pending:
-                busy = pending.popleft()
-                if not self._send((busy, camera, *jobs[busy], inside)):
-                    pending.appendleft(busy)
-                    busy = None
+        pieces = job_pieces([len(p) for p, _ in jobs])
+        work = _Work(deque(job_order([b - a for _, a, b in pieces])))
+
+        def piece(i: int) -> tuple[np.ndarray, int]:
+            job, a, b = pieces[i]
+            return jobs[job][0][a:b], jobs[job][1]
+
+        feeder = threading.Thread(target=self._feed, args=(camera, inside, piece, work), daemon=True)
+        feeder.start()
+        try:
+            while (i := work.next()) is not None:
+                work.done[i] = render(camera, *piece(i), inside)
+        finally:
+            work.stop.set()
+            feeder.join()
+        while (i := work.next()) is not None:  # what a failed helper gave back
+            work.done[i] = render(camera, *piece(i), inside)
+        parts: list[list[np.ndarray]] = [[] for _ in jobs]
+        for i, (job, _, _) in enumerate(pieces):
+            parts[job].append(work.done[i])
+        return [p[0] if len(p) == 1 else np.concatenate(p) for p in parts]
+
+    def _feed(self, camera: Camera, inside: str, piece: Callable[[int], tuple[np.ndarray, int]], work: _Work) -> None:
+        """The feeder thread: one piece at a time to the helper until none is left, the helper
+        fails (its piece goes back to ``work``) or this query ends while the helper is still
+        starting (its "ready" is then read by a later query)."""
+        while self.alive:
+            if not self._free:
+                if self._conn.poll(_READY_POLL):
+                    self._receive(None)
+                elif work.stop.is_set():
+                    return
                 continue
-            if busy is not None and (not pending or self._conn.poll(0)):
-                answer = self._receive(busy)  # blocks only when nothing is left to render here
-                if answer is None:  # the helper failed: its job comes back here
-                    pending.appendleft(busy)
-                else:
-                    out[busy] = answer
-                    self.jobs_there += 1
-                busy = None
-                continue
-            if busy is None and not self._free and self.alive and self._conn.poll(0):
-                self._receive(None)  # the helper's "ready"
-                continue
-            i = pending.popleft()
-            out[i] = render(camera, jobs[i][0], jobs[i][1], inside)
-        return [out[i] for i in range(len(jobs))]
+            i = work.next()
+            if i is None:
+                return
+            answer = self._receive(i) if self._send((i, camera, *piece(i), inside)) else None
+            if answer is None:
+                work.give_back(i)
+                return
+            work.done[i] = answer
+            self.jobs_there += 1
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Block until the helper has said "ready" (at most ``timeout`` s); whether it has. Not
+        while :meth:`counts` runs."""
+        if self.alive and not self._free and self._conn.poll(timeout):
+            self._receive(None)
+        return self.alive and self._free
 
     def _send(self, msg: tuple) -> bool:
         try:
@@ -204,8 +280,8 @@ class RenderPool:
         except (OSError, ValueError):
             pass
         self._conn.close()
-        try:
-            proc.wait(timeout=5)
+        try:  # a helper still starting would first finish its start-up: it is not waited for
+            proc.wait(timeout=5 if self._free else _STARTING_WAIT)
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
