@@ -140,6 +140,7 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     assert tp["scenario"] == "split" and tp["states"] == 30 * 30 * 8 * 15 and tp["equal"] is True
     assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05)
     assert _positive(tp["one_process"])
+    assert 0.5 < tp["cpu_scaling"] < 2.5  # two processes of a pure-Python loop against one
     assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
     assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
     # the extra keys sit beside the scenario records; scenario_records drops them again
@@ -158,3 +159,12 @@ def test_sweeps_default_to_the_five_paper_scenarios(monkeypatch):
     assert seen == [(n, 2) for n in PAPER_SCENARIOS] and len(seen) == 5
     assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu",
                    "two_process": {"speedup": 1.5}}
+
+
+def test_the_two_process_line_names_the_target_and_the_machines_ceiling():
+    from greedy_perspectives.cli.bench import _two_process_line
+
+    line = _two_process_line({"scenario": "split", "one_process": 20000.4, "two_processes": 31000.0,
+                              "speedup": 1.55, "cpu_scaling": 1.372})
+    assert line == ("two render processes, split sweep: 31,000 vs 20,000 states/s, 1.55x (target >= 1.8x; "
+                    "two busy processes got 1.37x of one from this machine at the time)")

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import os
 import platform
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
@@ -16,7 +18,7 @@ import numpy as np
 from .. import __version__
 from ..scenario import Scenario
 
-__all__ = ["Progress", "machine_info", "sample_states", "timed"]
+__all__ = ["Progress", "machine_info", "sample_states", "timed", "cpu_scaling", "SPIN_LOOPS"]
 
 #: A callback for one line of progress (the CLI prints it to stderr), or ``None`` for silence.
 Progress = Callable[[str], None] | None
@@ -46,3 +48,24 @@ def timed(fn: Callable[[], object]) -> float:
     t0 = time.perf_counter()
     fn()
     return time.perf_counter() - t0
+
+
+#: Iterations of the pure-Python loop of :func:`cpu_scaling` (about 0.5 s on the reference machine).
+SPIN_LOOPS = 4_000_000
+_SPIN = f"s = 0\nfor i in range({SPIN_LOOPS}): s += i * i"
+
+
+def cpu_scaling() -> float:
+    """What two busy processes get out of this machine right now: the throughput of a pure-Python
+    loop in two processes at once over one alone (2.0 on two free cores). A ceiling for any
+    two-process speed-up measured beside it: a shared host's other load lowers it (1.4 was seen
+    on the reference machine while a neighbour was busy)."""
+    def run(k: int) -> float:
+        t0 = time.perf_counter()
+        procs = [subprocess.Popen([sys.executable, "-c", _SPIN]) for _ in range(k)]
+        for p in procs:
+            p.wait()
+        return time.perf_counter() - t0
+
+    one = run(1)
+    return 2.0 * one / run(2)

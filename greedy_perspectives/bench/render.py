@@ -29,7 +29,7 @@ from ..geometry import SceneGeometry
 from ..render.renderer import Renderer
 from ..runs.inputs import InputError
 from ..scenario import Camera
-from .common import Progress, sample_states, timed
+from .common import Progress, cpu_scaling, sample_states, timed
 
 __all__ = ["bench_render", "bench_sweeps", "scenario_records", "two_process_sweep"]
 
@@ -149,7 +149,9 @@ def _sweep_one(name: str, steps: int, backend: str | None) -> tuple[float, str]:
 def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None = None) -> dict:
     """Every state of every time step of ``name`` for robot 1's camera, as one oracle query (no
     disk cache), with one and with two render processes, interleaved over ``rounds``: medians of
-    states/s, their ratio and whether the answers were equal bit for bit. The helper's start-up is
+    states/s, their ratio, whether the answers were equal bit for bit, and ``cpu_scaling``: the
+    median of :func:`~.common.cpu_scaling` measured before each round (what two processes could
+    get from the machine at the time, 2.0 on free cores). The helper's start-up is
     not timed, as the planner's oracle lives for many queries: the helper is ready and both
     processes have rendered a warm-up query before the timed one (before, the warm-up query ran in
     this process alone and did not wait for the helper, so the timed query paid part of its start-up
@@ -162,7 +164,9 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
                  axis=-1).reshape(-1, 4)
     rate: dict[int, list[float]] = {1: [], 2: []}
     answers: dict[int, np.ndarray] = {}
+    ceiling: list[float] = []
     for _ in range(rounds):
+        ceiling.append(cpu_scaling())
         for procs in (1, 2):
             with RewardOracle(sc, cache_dir=False, backend=backend, quiet=True, render_processes=procs) as o:
                 # warm up both processes (context, shaders) on robot 0's camera, whose memo the
@@ -175,7 +179,8 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
             rate[procs].append(len(g) / seconds)
     one, two = statistics.median(rate[1]), statistics.median(rate[2])
     return {"scenario": name, "states": len(g), "one_process": round(one, 1), "two_processes": round(two, 1),
-            "speedup": round(two / one, 3), "equal": bool(np.array_equal(answers[1], answers[2])), "rounds": rounds}
+            "speedup": round(two / one, 3), "cpu_scaling": round(statistics.median(ceiling), 3),
+            "equal": bool(np.array_equal(answers[1], answers[2])), "rounds": rounds}
 
 
 def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: str | None = None,

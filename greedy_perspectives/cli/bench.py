@@ -54,11 +54,20 @@ def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, sweep_ste
     if not as_json:
         for name, rate in res.get("sweeps", {}).items():
             click.echo(f"{name}: whole-step sweep {rate:,.0f} states/s ({res['sweep_steps']} time steps)")
+        if "two_process" in res:
+            click.echo(_two_process_line(res["two_process"]))
         for name, r in scenario_records(res).items():
             click.echo(f"{name}: naive {r['naive_states_per_s']:,.0f} states/s, planning path "
                        f"{r['states_per_s']:,.0f} states/s, ratio {r['ratio']:.1f}x; full sweep "
                        f"{r['sweep_states_per_s']:,.0f} states/s; read-back vs compute reduction "
                        f"{r['readback_vs_compute']:.2f}x; counts equal reference: {r['counts_equal_reference']}")
+
+
+def _two_process_line(tp: dict) -> str:
+    """The two-render-process sweep of ``bench render`` as one line, with the machine's ceiling."""
+    return (f"two render processes, {tp['scenario']} sweep: {tp['two_processes']:,.0f} vs {tp['one_process']:,.0f} "
+            f"states/s, {tp['speedup']:.2f}x (target >= 1.8x; two busy processes got {tp['cpu_scaling']:.2f}x "
+            f"of one from this machine at the time)")
 
 
 def _cold_plan_options(fn: Callable[..., None]) -> Callable[..., None]:
@@ -231,6 +240,8 @@ def bench_all_cmd(output: str) -> None:
     for name, v in scenario_records(r).items():
         click.echo(f"render {name}: planning path {v['states_per_s']:,.0f} states/s vs naive "
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
+    if "two_process" in r:
+        click.echo(_two_process_line(r["two_process"]))
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
                f"(the authors' C++: about {p['authors_cpp_seconds']:.0f} s, a recorded reference, not measured here)")
     for line in _service_lines(res["service"]) + _replan_lines(res["replan"]) + [_altitude_line(res["altitude"])]:

@@ -59,8 +59,10 @@ log = logging.getLogger("greedy_perspectives.oracle")
 #: and the other process costs about 1 ms; 2,000 culled views cost about 20 ms).
 MIN_POSES = 2000
 #: ``LP_NUM_THREADS`` of the helper process (llvmpipe's rasteriser threads) unless the
-#: environment sets it: see docs/performance.md for the measurement that chose it.
-HELPER_LP_THREADS = "1"
+#: environment sets it: ``0`` as in this process (it rasterises on its own thread). With both
+#: processes busy, a rasteriser thread of its own made the helper about a quarter slower (the
+#: hand-off at every read-back); docs/performance.md has the measurement.
+HELPER_LP_THREADS = "0"
 
 #: The helper process's program (``python -c``; ``-m`` of this module would import it twice).
 _HELPER_MAIN = ("import sys; from multiprocessing.connection import Connection; "
