@@ -236,9 +236,7 @@ class RewardOracle(PosedActors):
         self.stats.misses += n_missing
         if not n_missing:
             return []
-        mark = np.zeros(table.known.size, dtype=bool)  # a mask over the memo: sorted and unique in one pass
-        mark[np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape)] = True
-        flat = np.flatnonzero(mark)
+        flat = np.unique(np.ravel_multi_index((t[~known], x[~known], y[~known], h[~known]), self._shape))
         tt_all, *xyh = np.unravel_index(flat, self._shape)
         steps, first = np.unique(tt_all, return_index=True)
         return list(zip(np.split(np.stack(xyh, axis=1), first[1:]), steps.tolist()))

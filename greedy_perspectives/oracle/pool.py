@@ -99,8 +99,9 @@ def job_order(sizes: Sequence[int]) -> list[int]:
 
 def job_pieces(sizes: Sequence[int]) -> list[tuple[int, int, int]]:
     """``(job, start, stop)`` pieces of jobs of ``sizes`` poses, in job order: each job cut into
-    equal parts of at most ``max(MIN_PIECE, ceil(total / PIECES))`` poses (the first parts one
-    longer where it does not divide)."""
+    equal parts of at most ``max(MIN_PIECE, ceil(total / PIECES))`` poses (part ``k`` of ``p`` of a
+    job of ``n`` poses starts at ``n * k // p``, so where ``p`` does not divide ``n`` the later parts
+    are one longer)."""
     cap = max(MIN_PIECE, -(-sum(sizes) // PIECES))
     out = []
     for job, n in enumerate(sizes):
@@ -226,7 +227,11 @@ class RenderPool:
             i = work.next()
             if i is None:
                 return
-            answer = self._receive(i) if self._send((i, camera, *piece(i), inside)) else None
+            try:
+                answer = self._receive(i) if self._send((i, camera, *piece(i), inside)) else None
+            except Exception as exc:  # noqa: BLE001 - e.g. an answer that cannot be read: render it here
+                self._fail(f"{type(exc).__name__}: {exc}")
+                answer = None
             if answer is None:
                 work.give_back(i)
                 return
