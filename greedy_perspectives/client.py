@@ -31,7 +31,7 @@ import json
 import socket
 import threading
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import urlsplit
@@ -190,6 +190,23 @@ FORMATS = ("binary", "base64", "json")
 ROWS = ("binary", "json")
 _RETRIED = (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError, http.client.CannotSendRequest,
             http.client.BadStatusLine)
+
+
+def _by_actor_set(n: int, actors: Any, answer: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
+    """``(n, F)``: ``answer(rows, actors (A, 3))`` for the rows of each distinct pose set of
+    ``actors (n, A, 3)`` (one set per row), put in place."""
+    arr = np.asarray(actors, dtype=np.float64)
+    if arr.shape[0] != n or n == 0:
+        raise ValueError(f"actors must be one (n_actors, 3) set per state ({n} of them, at least one); "
+                         f"got shape {arr.shape}")
+    sets, inverse = np.unique(arr.reshape(n, -1), axis=0, return_inverse=True)
+    inverse = inverse.reshape(-1)
+    parts = [(np.flatnonzero(inverse == g), flat.reshape(arr.shape[1:])) for g, flat in enumerate(sets)]
+    answers = [answer(sel, a) for sel, a in parts]
+    out = np.empty((n,) + answers[0].shape[1:], dtype=answers[0].dtype)
+    for (sel, _), values in zip(parts, answers, strict=True):
+        out[sel] = values
+    return out
 
 
 class OracleClient:
@@ -377,17 +394,20 @@ class OracleClient:
         """``(n, n_faces) float32`` px/m^2 seen by ``robot``'s camera (or a Camera) from discrete
         states ``(n, 4)`` x, y, heading, t: as ``RewardOracle.densities``. ``inside``: only
         ``"blind"`` (``ValueError`` otherwise). ``actors``: ``(n_actors, 3)`` x, y, theta drawn
-        for every row instead of the trajectories (the service checks them: 422 naming the entry).
+        for every row instead of the trajectories (the service checks them: 422 naming the entry),
+        or ``(n, n_actors, 3)``, one pose set per row (one request per distinct set).
         ``altitude`` (m, or an ``(n,)`` array: one per row): the states at that altitude, asked as
         their poses (the same answer: :func:`~greedy_perspectives.camera.cell_poses`)."""
         _check_inside(inside)
         rows = rows_of(states, 4, "states", "x, y, heading, t")
-        if altitude is not None:
+        z = None if altitude is None else np.asarray(altitude, dtype=np.float64)
+        if z is not None and z.shape not in ((), (len(rows),)):
+            raise ValueError(f"altitude must be a number or one per state (shape ({len(rows)},)), got shape {z.shape}")
+        if actors is not None and np.ndim(actors) == 3:  # one pose set per row: one request per set
+            return _by_actor_set(len(rows), actors, lambda sel, a: self.densities(
+                robot, rows[sel], inside, scenario, a, None if z is None or z.ndim == 0 else z[sel]))
+        if z is not None:
             grid = self.describe(scenario)
-            z = np.asarray(altitude, dtype=np.float64)
-            if z.shape not in ((), (len(rows),)):
-                raise ValueError(f"altitude must be a number or one per state (shape ({len(rows)},)), "
-                                 f"got shape {z.shape}")
             poses = cell_poses(grid["grid"]["cell_size"], grid["motion"]["headings"], rows, z)
             return self.densities_at(robot, np.column_stack([poses, rows[:, 3]]), None, inside, scenario, actors)
         return self._chunked(lambda s, e: StateViews(robot, rows[s:e], actors=actors), len(rows), scenario)

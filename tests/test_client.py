@@ -220,3 +220,14 @@ def test_actor_poses_over_http_equal_the_in_process_oracle_and_bad_ones_are_422(
         with pytest.raises(ServiceError) as info:
             server.client.densities(0, states, actors=bad)
         assert info.value.status == 422 and info.value.field == field
+
+
+def test_one_actor_pose_set_per_row_over_http_equals_the_in_process_oracle(server, reference):
+    sc = server.scenarios["split"]
+    st = states_near_actors(sc, (6, 7), 15, seed=9)
+    per_row = np.stack([np.stack([a.trajectory[t] for a in sc.actors]) for t in st[:, 3]])
+    per_row[st[:, 3] == 7, 0, :2] += (1.0, 0.5)  # step 7 predicted, step 6 stored
+    want = reference["split"].densities(0, st, actors=per_row)
+    assert np.array_equal(server.client.densities(0, st, actors=per_row), want)
+    with pytest.raises(ValueError, match="one \\(n_actors, 3\\) set per state"):
+        server.client.densities(0, st, actors=per_row[:3])

@@ -106,3 +106,41 @@ def test_bad_actor_poses_are_refused_with_the_place(split, split_renderer):
         assert o.stats.misses == 0  # nothing rendered
     z = check_actor_poses(split, np.array([[3.0, 3.0, -0.0]] * 2))
     assert z.tobytes() == np.array([[3.0, 3.0, 0.0]] * 2).tobytes()  # -0.0 keyed as 0.0
+
+
+def _window(sc):
+    """States at steps 3..6 and one actor pose set per row: the stored poses at steps 3 and 5, a
+    prediction (every actor moved) at steps 4 and 6."""
+    st = states_near_actors(sc, (3, 4, 5, 6), 30, seed=8)
+    sets = np.stack([_stored(sc, t) for t in range(sc.horizon)])  # (T, A, 3)
+    predicted = st[:, 3] % 2 == 0
+    per_row = sets[st[:, 3]].copy()
+    per_row[predicted] += np.array([0.4, -0.3, 0.1])
+    return st, per_row, predicted
+
+
+def test_one_actor_pose_set_per_row_answers_as_each_set_alone(split, split_renderer):
+    st, per_row, predicted = _window(split)
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        got = o.densities(1, st, actors=per_row)
+        calls = o.stats.render_calls
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        for t in (3, 4, 5, 6):
+            rows = st[:, 3] == t
+            want = o.densities(1, st[rows], actors=per_row[rows][0])
+            assert np.array_equal(got[rows], want)
+        assert np.array_equal(got[~predicted], o.densities(1, st[~predicted]))  # stored sets: their own step
+    assert calls == 4  # the 2 stored steps and the 2 predicted sets, each rendered once
+    assert (got[predicted] > 0).any()
+
+
+def test_actor_sets_per_row_of_a_wrong_shape_or_a_bad_row_are_refused(split, split_renderer):
+    st, per_row, _ = _window(split)
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        with pytest.raises(ValueError, match=rf"actors must be \(2, 3\) for every row or \({len(st)}, 2, 3\)"):
+            o.densities(1, st, actors=per_row[1:])
+        bad = per_row.copy()
+        bad[7, 1, 0] = np.nan
+        with pytest.raises(ValueError, match=r"actors of row 7: actors\[1\]\[0\]: x must be a finite number"):
+            o.densities(1, st, actors=bad)
+        assert o.stats.misses == 0  # nothing rendered

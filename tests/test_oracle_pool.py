@@ -137,3 +137,19 @@ def test_the_helper_starts_with_the_oracle_and_one_still_starting_is_not_waited_
     proc = pool._proc
     two.close()  # long before its start-up (about 1 s) is over: ended, not waited for
     assert not pool.alive and proc.returncode is not None
+
+
+def test_predicted_actor_poses_render_in_both_processes_equal_to_one(split):
+    nx, ny = split.world.shape
+    g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(split.motion.headings), (4, 5), indexing="ij"),
+                 axis=-1).reshape(-1, 4)
+    g = g[(g[:, 0] + g[:, 1]) % 3 == 0]  # 2,400 states at each of 2 steps
+    per_row = np.stack([np.stack([a.trajectory[t] for a in split.actors]) for t in g[:, 3]])
+    per_row[:, :, :2] += (0.5, -0.5)  # both steps predicted: no stored step
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, g, actors=per_row)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        got = two.densities(1, g, actors=per_row)
+        assert two._pool is not None and two._pool.jobs_there > 0  # the helper drew moved actors
+    assert np.array_equal(want, got) and (want > 0).any()

@@ -1,7 +1,9 @@
 """``bench replan``: latency of receding-horizon replanning (:mod:`..planners.receding`), cold cache.
 
 Per case (scenario, window W): a memory-only oracle with an empty memo (its GL context made
-before the clock starts), replanning every step (K = 1) with the ``constant-velocity`` predictor
+before the clock starts), with ``plan``'s render processes
+(:func:`~greedy_perspectives.oracle.pool.auto_render_processes`: 2 on a 2-core machine, the
+helper ready before the clock starts), replanning every step (K = 1) with the ``constant-velocity`` predictor
 from start configuration 0. Reported: replan latency p50/p95/max (s), states explored and
 rendered per replan (mean, max), and the split of the replan time between rendering, MDP build,
 solve and the rest (densities bookkeeping, rewards, prediction) summed over the replans. The
@@ -15,6 +17,7 @@ import numpy as np
 
 from .. import scenario as scenario_mod
 from ..oracle import RewardOracle
+from ..oracle.pool import auto_render_processes
 from ..planners.receding import plan_receding
 from .common import Progress
 
@@ -26,10 +29,12 @@ REPLAN_CASES = (("split", 8), ("split", 15), ("large", 6), ("forest", 8))
 REPLAN_TARGETS = {("split", 8): 0.1, ("split", 15): 0.3}
 
 
-def _case(name: str, window: int, backend: str | None) -> dict:
+def _case(name: str, window: int, backend: str | None, processes: int | None = None) -> dict:
     sc = scenario_mod.load(name)
-    with RewardOracle(sc, cache_dir=False, backend=backend) as oracle:
+    procs = auto_render_processes() if processes is None else processes
+    with RewardOracle(sc, cache_dir=False, backend=backend, render_processes=procs) as oracle:
         oracle.renderer  # noqa: B018  # make the GL context outside the timed replans
+        oracle.wait_for_render_helper()  # and the helper's (with two render processes)
         res = plan_receding(sc, oracle, 0, window=window, replan_every=1, predictor="constant-velocity")
     reps = res.measured["replans"]
     sec = {k: float(sum(r[k] for r in reps)) for k in ("seconds", "render", "build", "solve")}
@@ -38,7 +43,7 @@ def _case(name: str, window: int, backend: str | None) -> dict:
     target = REPLAN_TARGETS.get((name, window))
     p95 = res.measured["replan_seconds"]["p95"]
     return {
-        "scenario": name, "robots": sc.n_robots, "window": window, "replans": len(reps),
+        "scenario": name, "robots": sc.n_robots, "window": window, "render_processes": procs, "replans": len(reps),
         "replan_seconds": {k: round(v, 4) for k, v in res.measured["replan_seconds"].items()},
         "states_per_replan": {"mean": float(states.mean()), "max": int(states.max())},
         "rendered_per_replan": {"mean": float(rendered.mean()), "max": int(rendered.max())},

@@ -51,7 +51,7 @@ from ..geometry import SceneGeometry
 from ..render.programs import shader_digest
 from ..render.renderer import Renderer
 from ..rewards import marginal_gain, view_reward
-from ..scenario import Camera, Scenario, check_actor_poses, check_poses, check_states
+from ..scenario import Camera, Scenario, check_actor_poses, check_actor_rows, check_poses, check_states
 from .key import CACHE_ENV, CODE_FILES, RENDERER_VERSION, code_digest, default_cache_dir
 from .memo import (
     _pose_keys,
@@ -62,7 +62,7 @@ from .memo import (
     check_altitude,
     memo_values,
 )
-from .pool import RenderPool
+from .pool import Job, RenderPool, render_job
 from .posed import PosedActors
 from .protocol import INSIDE_MODES, OracleStats
 from .store import COMPACT_AT, ChunkStore
@@ -193,7 +193,9 @@ class RewardOracle(PosedActors):
         altitude of a query are rendered in one batch list (one job per altitude and step).
         ``inside``: what a camera inside an obstacle sees (see :data:`INSIDE_MODES`). ``actors``:
         draw the actors at these poses ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad) for every row
-        instead of at step ``t`` of their trajectories (``t`` is then only range-checked).
+        instead of at step ``t`` of their trajectories (``t`` is then only range-checked), or
+        ``(n, n_actors, 3)``, one pose set per row: each distinct set as if asked alone, and the
+        misses of every set rendered as one job list (both render processes share them).
         ``ValueError`` (from :func:`~greedy_perspectives.scenario.check_states` /
         ``check_actor_poses``) for a bad shape, dtype or range, or an altitude that is not a finite
         number."""
@@ -201,19 +203,22 @@ class RewardOracle(PosedActors):
         st: np.ndarray = check_states(self.scenario, states)
         groups = altitude_groups(altitude, len(st), self.scenario.world.flight_altitude)
         if actors is not None:
-            poses = check_actor_poses(self.scenario, actors)
+            placed = check_actor_rows(self.scenario, actors, len(st))
+            if placed.ndim == 3:  # one pose set per row
+                return by_group(groups, len(st), lambda z, rows: self._actor_rows(camera, st[rows], placed[rows],
+                                                                                  inside, z))
             ts = np.unique(st[:, 3])
-            step = self._stored_step(poses, int(ts[0]) if len(ts) == 1 else None)
+            step = self._stored_step(placed, int(ts[0]) if len(ts) == 1 else None)
             if step is None:
                 return by_group(groups, len(st), lambda z, rows: self._posed_densities(
-                    camera, st[rows], poses, inside, z))
+                    camera, [(st[rows], placed)], inside, z)[0])
             st = np.concatenate([st[:, :3], np.full((len(st), 1), step, dtype=st.dtype)], axis=1)
         tables = [self._table(camera, inside, z) for z, _ in groups]
-        jobs: list[tuple[np.ndarray, int]] = []
+        jobs: list[Job] = []
         places: list[tuple[_StateTable, np.ndarray, int]] = []
         for (z, rows), table in zip(groups, tables):
             for sel, tt in self._missing(table, st[rows]):
-                jobs.append((state_poses(self.scenario.world, self._shape[3], sel, z), tt))
+                jobs.append((state_poses(self.scenario.world, self._shape[3], sel, z), tt, None))
                 places.append((table, sel, tt))
         for (table, sel, tt), values in zip(places, self._render_jobs(camera, jobs, inside), strict=True):
             table.values[tt, sel[:, 0], sel[:, 1], sel[:, 2]] = values
@@ -295,17 +300,18 @@ class RewardOracle(PosedActors):
         return rgb
 
     def _render(self, camera: Camera, poses: np.ndarray, t: int, inside: str) -> np.ndarray:
-        return self._render_jobs(camera, [(poses, t)], inside)[0]
+        return self._render_jobs(camera, [(poses, t, None)], inside)[0]
 
-    def _render_jobs(self, camera: Camera, jobs: list[tuple[np.ndarray, int]], inside: str) -> list[np.ndarray]:
-        """Densities of each ``(poses, t)`` job (both processes with ``render_processes=2``)."""
+    def _render_jobs(self, camera: Camera, jobs: list[Job], inside: str) -> list[np.ndarray]:
+        """Densities of each ``(poses, t, placed)`` job (:data:`.pool.Job`; both processes with
+        ``render_processes=2``)."""
         t0 = time.perf_counter()
 
-        def here(cam: Camera, poses: np.ndarray, t: int, ins: str) -> np.ndarray:
-            return self.renderer.counts(cam, poses, t, inside=ins)
+        def here(cam: Camera, job: Job, ins: str) -> np.ndarray:
+            return render_job(self.renderer, cam, job, ins)
 
         counts = self._pool.counts(camera, jobs, inside, here) if self._pool is not None else [
-            here(camera, p, t, inside) for p, t in jobs]
+            here(camera, job, inside) for job in jobs]
         self.stats.render_seconds += time.perf_counter() - t0
         self.stats.render_calls += len(jobs)
         return [(c * camera.count_scale / self.face_areas).astype(np.float32) for c in counts]

@@ -9,8 +9,10 @@ own :class:`~greedy_perspectives.render.Renderer` of the same
 Contract:
 
 - :meth:`RenderPool.counts` takes ``jobs``, a list of ``(poses (n_i, 4) float64 x, y, z, yaw in m,
-  m, m, rad; t)``, and returns the ``(n_i, n_faces) int64`` pixel counts of each job, in job order,
-  **equal bit for bit** to ``Renderer.counts(camera, poses_i, t_i, inside=inside)`` in this process:
+  m, m, rad; t, placed)``, and returns the ``(n_i, n_faces) int64`` pixel counts of each job, in job
+  order, **equal bit for bit** to ``Renderer.counts(camera, poses_i, t_i, inside=inside)`` in this
+  process, or, where ``placed`` is ``(actor_triangles, actor_corners)`` (actors at explicit poses,
+  :func:`~greedy_perspectives.geometry.place_actors`), to ``Renderer.counts_posed``:
   each piece is one ``counts`` call on either side, and a view's count never depends on which other
   views share its batch (the renderer's contract, tested against the full-frame reference).
 - Pieces: a job longer than ``total / PIECES`` poses (and than :data:`MIN_PIECE`) is cut into
@@ -45,13 +47,18 @@ from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 
-__all__ = ["RenderPool", "job_order", "job_pieces", "auto_render_processes", "MIN_POSES", "HELPER_LP_THREADS"]
+if TYPE_CHECKING:
+    from ..render.renderer import Renderer
+
+__all__ = ["RenderPool", "render_job", "job_order", "job_pieces", "auto_render_processes", "MIN_POSES",
+           "HELPER_LP_THREADS"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
@@ -79,8 +86,9 @@ _READY_POLL = 0.005
 #: Seconds ``close()`` waits for a helper that has not said "ready" before it is killed.
 _STARTING_WAIT = 0.2
 
-Job = tuple[np.ndarray, int]
-Render = Callable[[Camera, np.ndarray, int, str], np.ndarray]
+Placed = tuple[np.ndarray, np.ndarray]  # actor_triangles (n_tri, 3, 3) float32, actor_corners (A, 8, 3) float64
+Job = tuple[np.ndarray, int, Placed | None]  # poses (n, 4), t, actors at explicit poses or None
+Render = Callable[[Camera, Job, str], np.ndarray]
 
 
 def auto_render_processes(choice: int | str = "auto") -> int:
@@ -129,9 +137,18 @@ class _Work:
             self._order.appendleft(i)
 
 
+def render_job(renderer: Renderer, camera: Camera, job: Job, inside: str) -> np.ndarray:
+    """``(n, n_faces) int64`` counts of one job: ``Renderer.counts``, or ``counts_posed`` for
+    actors at explicit poses."""
+    poses, t, placed = job
+    if placed is None:
+        return renderer.counts(camera, poses, t, inside=inside)
+    return renderer.counts_posed(camera, poses, *placed, inside=inside)
+
+
 def _serve(conn: Connection) -> None:
     """The helper's loop: ``(geometry, backend, reduction)`` first; then each
-    ``(job_id, camera, poses, t, inside)`` is answered with ``("ok", job_id, counts)`` or
+    ``(job_id, camera, (poses, t, placed), inside)`` is answered with ``("ok", job_id, counts)`` or
     ``("error", job_id, text)``; ``None`` or a closed pipe ends it. It says ``("ready", backend)``
     once its renderer exists."""
     from ..render.renderer import Renderer
@@ -151,9 +168,9 @@ def _serve(conn: Connection) -> None:
                 return
             if msg is None:
                 return
-            job_id, camera, poses, t, inside = msg
+            job_id, camera, job, inside = msg
             try:
-                conn.send(("ok", job_id, renderer.counts(camera, poses, t, inside=inside)))
+                conn.send(("ok", job_id, render_job(renderer, camera, job, inside)))
             except Exception as exc:  # noqa: BLE001
                 conn.send(("error", job_id, f"{type(exc).__name__}: {exc}"))
 
@@ -184,36 +201,37 @@ class RenderPool:
         return self._proc is not None
 
     def counts(self, camera: Camera, jobs: list[Job], inside: str, render: Render) -> list[np.ndarray]:
-        """Counts of every job (the module's contract); ``render(camera, poses, t, inside)`` renders
-        a piece in this process. The jobs are cut into :func:`job_pieces`, which go out in
+        """Counts of every job (the module's contract); ``render(camera, job, inside)`` renders a
+        piece (a job of fewer poses) in this process. The jobs are cut into :func:`job_pieces`, which go out in
         :func:`job_order`: a feeder thread hands the helper the next piece as soon as it answers,
         and this thread renders the next one whenever it is free."""
-        total = sum(len(p) for p, _ in jobs)
+        total = sum(len(job[0]) for job in jobs)
         if len(jobs) < 2 or total < MIN_POSES or not self.alive:
-            return [render(camera, p, t, inside) for p, t in jobs]
-        pieces = job_pieces([len(p) for p, _ in jobs])
+            return [render(camera, job, inside) for job in jobs]
+        pieces = job_pieces([len(job[0]) for job in jobs])
         work = _Work(deque(job_order([b - a for _, a, b in pieces])))
 
-        def piece(i: int) -> tuple[np.ndarray, int]:
+        def piece(i: int) -> Job:
             job, a, b = pieces[i]
-            return jobs[job][0][a:b], jobs[job][1]
+            poses, t, placed = jobs[job]
+            return poses[a:b], t, placed
 
         feeder = threading.Thread(target=self._feed, args=(camera, inside, piece, work), daemon=True)
         feeder.start()
         try:
             while (i := work.next()) is not None:
-                work.done[i] = render(camera, *piece(i), inside)
+                work.done[i] = render(camera, piece(i), inside)
         finally:
             work.stop.set()
             feeder.join()
         while (i := work.next()) is not None:  # what a failed helper gave back
-            work.done[i] = render(camera, *piece(i), inside)
+            work.done[i] = render(camera, piece(i), inside)
         parts: list[list[np.ndarray]] = [[] for _ in jobs]
         for i, (job, _, _) in enumerate(pieces):
             parts[job].append(work.done[i])
         return [p[0] if len(p) == 1 else np.concatenate(p) for p in parts]
 
-    def _feed(self, camera: Camera, inside: str, piece: Callable[[int], tuple[np.ndarray, int]], work: _Work) -> None:
+    def _feed(self, camera: Camera, inside: str, piece: Callable[[int], Job], work: _Work) -> None:
         """The feeder thread: one piece at a time to the helper until none is left, the helper
         fails (its piece goes back to ``work``) or this query ends while the helper is still
         starting (its "ready" is then read by a later query)."""
@@ -228,7 +246,7 @@ class RenderPool:
             if i is None:
                 return
             try:
-                answer = self._receive(i) if self._send((i, camera, *piece(i), inside)) else None
+                answer = self._receive(i) if self._send((i, camera, piece(i), inside)) else None
             except Exception as exc:  # noqa: BLE001 - e.g. an answer that cannot be read: render it here
                 self._fail(f"{type(exc).__name__}: {exc}")
                 answer = None

@@ -16,11 +16,12 @@ import numpy as np
 
 from ..camera import state_poses
 from ..geometry import place_actors
-from .memo import POSED_TABLES, _PosedTable
+from .memo import POSED_TABLES, _PosedTable, row_sets
 
 if TYPE_CHECKING:
     from ..render.renderer import Renderer
     from ..scenario import Camera, Scenario
+    from .pool import Job
     from .protocol import OracleStats
 
 __all__ = ["PosedActors"]
@@ -45,6 +46,12 @@ class _Oracle(Protocol):
     def _posed_table(self, camera: Camera, actors: np.ndarray, inside: str,
                      altitude: float | None = None) -> _PosedTable: ...
     def _render_posed(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray: ...
+    def _render_jobs(self, camera: Camera, jobs: list[Job], inside: str) -> list[np.ndarray]: ...
+    def _stored_step(self, actors: np.ndarray, prefer: int | None = None) -> int | None: ...
+    def _posed_densities(self, camera: Camera, parts: list[tuple[np.ndarray, np.ndarray]], inside: str,
+                         altitude: float | None) -> list[np.ndarray]: ...
+    def densities(self, robot: int | Camera, states: np.ndarray, inside: str = "blind",
+                  actors: np.ndarray | None = None, altitude: float | None = None) -> np.ndarray: ...
 
 
 class PosedActors:
@@ -78,22 +85,53 @@ class PosedActors:
         self.stats.render_calls += 1
         return (counts * camera.count_scale / self.face_areas).astype(np.float32)
 
-    def _posed_densities(self: _Oracle, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str,
-                         altitude: float | None) -> np.ndarray:
-        """:meth:`densities` for actors at poses that are no stored step (states already checked)."""
-        table = self._posed_table(camera, actors, inside, altitude)
-        x, y, h = states[:, 0], states[:, 1], states[:, 2]
-        known = table.index[x, y, h] >= 0
-        n_missing = int((~known).sum())
-        self.stats.hits += len(states) - n_missing
-        self.stats.misses += n_missing
-        if n_missing:
-            sel = np.unique(states[~known][:, :3], axis=0)
-            poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
-            values = self._render_posed(camera, poses, actors, inside)
+    def _posed_densities(self: _Oracle, camera: Camera, parts: list[tuple[np.ndarray, np.ndarray]], inside: str,
+                         altitude: float | None) -> list[np.ndarray]:
+        """:meth:`densities` for ``parts``, each ``(states (n_i, 4) checked, actors (A, 3))`` with the
+        actors at poses that are no stored step, each pose set once. The misses of every part are
+        one job list, so both render processes share them."""
+        tables = [self._posed_table(camera, actors, inside, altitude) for _, actors in parts]
+        jobs: list[Job] = []
+        places: list[tuple[_PosedTable, np.ndarray]] = []
+        for (states, actors), table in zip(parts, tables):
+            known = table.index[states[:, 0], states[:, 1], states[:, 2]] >= 0
+            n_missing = int((~known).sum())
+            self.stats.hits += len(states) - n_missing
+            self.stats.misses += n_missing
+            if n_missing:
+                sel = np.unique(states[~known][:, :3], axis=0)
+                poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
+                jobs.append((poses, 0, place_actors(self.scenario.actors, actors)))
+                places.append((table, sel))
+        for (table, sel), values in zip(places, self._render_jobs(camera, jobs, inside), strict=True):
             table.index[sel[:, 0], sel[:, 1], sel[:, 2]] = len(table.values) + np.arange(len(sel))
             table.values = np.concatenate([table.values, values])
-        return table.values[table.index[x, y, h]]
+        return [table.values[table.index[st[:, 0], st[:, 1], st[:, 2]]] for (st, _), table in zip(parts, tables)]
+
+    def _actor_rows(self: _Oracle, camera: Camera, states: np.ndarray, actors: np.ndarray, inside: str,
+                    altitude: float | None) -> np.ndarray:
+        """:meth:`densities` of ``states (n, 4)`` (checked) with one actor pose set per row,
+        ``actors (n, A, 3)`` (checked): a set that is a stored step is asked as that step's states
+        (each row's own step where the set is stored there, as :meth:`densities` prefers), the
+        other sets are :meth:`_posed_densities` in one batch."""
+        sets, inverse = row_sets(actors.reshape(len(actors), -1))
+        out = np.empty((len(states), self.n_faces), dtype=np.float32)
+        posed: list[tuple[np.ndarray, np.ndarray]] = []
+        for g, flat in enumerate(sets):
+            rows = np.flatnonzero(inverse == g)
+            poses = flat.reshape(actors.shape[1:])
+            if self._stored_step(poses) is None:
+                posed.append((rows, poses))
+                continue
+            for t in np.unique(states[rows, 3]):  # a stored set: each row's own step where it is one
+                sub = rows[states[rows, 3] == t]
+                q = states[sub].copy()
+                q[:, 3] = self._stored_step(poses, int(t))
+                out[sub] = self.densities(camera, q, inside, altitude=altitude)
+        values = self._posed_densities(camera, [(states[rows], poses) for rows, poses in posed], inside, altitude)
+        for (rows, _), v in zip(posed, values, strict=True):
+            out[rows] = v
+        return out
 
     def _posed_densities_at(self: _Oracle, camera: Camera, poses: np.ndarray, actors: np.ndarray,
                             inside: str) -> np.ndarray:

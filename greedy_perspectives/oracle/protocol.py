@@ -104,7 +104,8 @@ class DensityOracle(Protocol):
         array: one per row), the same answer as :meth:`densities_at` at that pose. ``inside``: one
         of :data:`INSIDE_MODES`.
         ``actors``: ``(n_actors, 3)`` ``x, y, theta`` (m, m, rad): draw the actors there for every
-        row instead of at step ``t`` of their trajectories (a predicted step). Raises
+        row instead of at step ``t`` of their trajectories (a predicted step); or ``(n, n_actors,
+        3)``, one pose set per row (a predicted window in one query). Raises
         ``ValueError`` for a bad shape, dtype, range, altitude or robot."""
         ...
 

@@ -9,7 +9,9 @@ greedy planner (paper Alg. 1, robots in ``order``, inter-robot constraints on) p
 (:func:`greedy_perspectives.mdp.build` with horizon ``L``, local step ``j`` = global ``k + j``)
 rewards each state with its marginal view gain on top of the robots before it in the window,
 with the actors drawn at the true poses at ``j = 0`` and the predicted ones after
-(``oracle.densities(..., actors=...)``). The robots execute the first ``min(K, L-1)`` steps; repeat
+(``oracle.densities(..., actors=...)``, one actor pose set per row: a robot's predicted steps are
+one query, which :class:`~greedy_perspectives.oracle.RewardOracle` renders as one job list in
+both render processes). The robots execute the first ``min(K, L-1)`` steps; repeat
 until the horizon. The executed trajectories are then scored on the **true** trajectories.
 
 Constraints in a window (as the offline planner's, so that the ``scripted`` predictor with
@@ -85,14 +87,20 @@ class _Window:
         self.states = np.zeros(sc.n_robots, dtype=np.int64)  # states explored per robot
 
     def densities(self, robot: int, states: np.ndarray) -> np.ndarray:
-        """``(n, F) float32`` for local states ``(n, 4)`` (t local), one oracle query per step."""
+        """``(n, F) float32`` for local states ``(n, 4)`` (t local): the steps with the true actors
+        in one oracle query, the predicted steps in another, one actor pose set per row (so the
+        oracle renders the whole window as one job list, in both render processes)."""
         out = np.empty((len(states), self.oracle.n_faces), dtype=np.float32)
-        for j in np.unique(states[:, 3]):
-            sel = states[:, 3] == j
-            q = states[sel].copy()
-            q[:, 3] += self.k
-            pose = self.actors[int(j)]
-            out[sel] = self.oracle.densities(robot, q) if pose is None else self.oracle.densities(robot, q, actors=pose)
+        q = states.copy()
+        q[:, 3] += self.k
+        predicted = np.array([a is not None for a in self.actors], dtype=bool)  # (L,) per local step
+        rows = predicted[states[:, 3]]
+        if not rows.all():
+            out[~rows] = self.oracle.densities(robot, q[~rows])
+        if rows.any():
+            pred = np.stack([a for a in self.actors if a is not None])  # (P, A, 3)
+            slot = np.cumsum(predicted) - 1  # local step -> its row of pred
+            out[rows] = self.oracle.densities(robot, q[rows], actors=pred[slot[states[rows, 3]]])
         return out
 
     def plan(self, current: np.ndarray, held: np.ndarray, order: Sequence[int]) -> dict[int, np.ndarray]:

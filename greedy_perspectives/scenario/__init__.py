@@ -28,6 +28,7 @@ from .bounds import (
     Bound,
     BoundsError,
     check_actor_poses,
+    check_actor_rows,
     check_pose_array,
     check_poses,
     check_states,
@@ -122,5 +123,6 @@ __all__ = [
     "check_poses",
     "check_pose_array",
     "check_actor_poses",
+    "check_actor_rows",
     "check_time_step",
 ]

@@ -23,8 +23,8 @@ from .model import MAX_ABS_YAW, MAX_ALTITUDE, POSE_COLUMNS, Scenario
 if TYPE_CHECKING:
     from numpy.typing import ArrayLike
 
-__all__ = ["ACTOR_COLUMNS", "Bound", "BoundsError", "check_actor_poses", "check_pose_array", "check_poses",
-           "check_states", "check_time_step", "pose_bounds", "state_bounds"]
+__all__ = ["ACTOR_COLUMNS", "Bound", "BoundsError", "check_actor_poses", "check_actor_rows", "check_pose_array",
+           "check_poses", "check_states", "check_time_step", "pose_bounds", "state_bounds"]
 
 
 
@@ -162,14 +162,39 @@ def check_actor_poses(scenario: Scenario, actors: ArrayLike) -> np.ndarray:
     n = scenario.n_actors
     if arr.shape != (n, 3):
         raise ValueError(f"actors must be an ({n}, 3) array x, y, theta (one row per actor); got shape {arr.shape}")
-    _check_finite("actors", arr, ACTOR_COLUMNS)
+    _check_actor_values(scenario, arr)
+    return arr + 0.0  # -0.0 -> 0.0: equal poses have equal bytes (the oracle's memo key)
+
+
+def _check_actor_values(scenario: Scenario, rows: np.ndarray) -> None:
+    """The value checks of :func:`check_actor_poses` on actor poses ``rows (m, 3)``."""
+    _check_finite("actors", rows, ACTOR_COLUMNS)
     nx, ny = scenario.world.shape
     g = scenario.world.grid_size
     bounds = (Bound("x", 0.0, float(nx * g), "off the map", False),
               Bound("y", 0.0, float(ny * g), "off the map", False),
               Bound("theta", -MAX_ABS_YAW, MAX_ABS_YAW, "heading out of range", False))
-    _check_bounds("actors", arr, bounds, (0, 1, 2))
-    return arr + 0.0  # -0.0 -> 0.0: equal poses have equal bytes (the oracle's memo key)
+    _check_bounds("actors", rows, bounds, (0, 1, 2))
+
+
+def check_actor_rows(scenario: Scenario, actors: ArrayLike, n: int) -> np.ndarray:
+    """:func:`check_actor_poses` for a query of ``n`` rows: one ``(n_actors, 3)`` pose set for every
+    row, or one set per row, ``(n, n_actors, 3) float64`` (checked in one pass, the first bad value
+    as :func:`check_actor_poses` finds it over all rows' poses, reported as ``ValueError``
+    ``actors of row i: actors[a][c]: ...``). ``ValueError`` for a wrong shape."""
+    arr = np.asarray(actors, dtype=np.float64)
+    if arr.ndim != 3:
+        return check_actor_poses(scenario, arr)
+    a = scenario.n_actors
+    if arr.shape != (n, a, 3):
+        raise ValueError(f"actors must be ({a}, 3) for every row or ({n}, {a}, 3), one pose set per row; "
+                         f"got shape {arr.shape}")
+    try:
+        _check_actor_values(scenario, arr.reshape(-1, 3))
+    except BoundsError as exc:
+        row, actor = divmod(exc.row, a)
+        raise ValueError(f"actors of row {row}: actors[{actor}][{exc.column}]: {exc.detail}") from exc
+    return arr + 0.0  # -0.0 -> 0.0, as check_actor_poses
 
 
 def check_poses(scenario: Scenario, poses: ArrayLike, t: int | None = None, *, box: bool = True) -> np.ndarray:
