@@ -28,10 +28,9 @@ from __future__ import annotations
 
 import http.client
 import json
-import socket
 import threading
 import time
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import urlsplit
@@ -39,6 +38,8 @@ from urllib.parse import urlsplit
 import numpy as np
 
 from .camera import cell_poses
+from .http_transport import RETRIED, Connection, TLSConnection, read_body
+from .rowsets import by_row_set
 from .wire import (
     DEFAULT_URL,
     H_N_FACES,
@@ -155,59 +156,8 @@ class FaceArray(np.ndarray):
         return self._client._faces(self._key, scenario)
 
 
-def _read(resp: http.client.HTTPResponse) -> bytes | bytearray:
-    """The whole body: with a Content-Length, read into one preallocated ``bytearray``."""
-    length = resp.getheader("Content-Length")
-    if length is None or resp.chunked:
-        return resp.read()
-    buf = bytearray(int(length))
-    view, got = memoryview(buf), 0
-    while got < len(buf):
-        n = resp.readinto(view[got:])
-        if not n:
-            raise http.client.IncompleteRead(bytes(view[:got]), len(buf) - got)
-        got += n
-    resp.read()  # lets http.client finish the response (keep-alive)
-    return buf
-
-
-class _Connection(http.client.HTTPConnection):
-    """Keep-alive connection with Nagle off: http.client sends the headers and the body in two
-    writes, and Nagle plus delayed ACKs would hold the second one back."""
-
-    def connect(self) -> None:
-        super().connect()
-        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-
-
-class _TLSConnection(http.client.HTTPSConnection):
-    def connect(self) -> None:
-        super().connect()
-        self.sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-
-
 FORMATS = ("binary", "base64", "json")
 ROWS = ("binary", "json")
-_RETRIED = (http.client.RemoteDisconnected, ConnectionResetError, BrokenPipeError, http.client.CannotSendRequest,
-            http.client.BadStatusLine)
-
-
-def _by_actor_set(n: int, actors: Any, answer: Callable[[np.ndarray, np.ndarray], np.ndarray]) -> np.ndarray:
-    """``(n, F)``: ``answer(rows, actors (A, 3))`` for the rows of each distinct pose set of
-    ``actors (n, A, 3)`` (one set per row), put in place."""
-    arr = np.asarray(actors, dtype=np.float64)
-    if arr.shape[0] != n or n == 0:
-        raise ValueError(f"actors must be one (n_actors, 3) set per state ({n} of them, at least one); "
-                         f"got shape {arr.shape}")
-    sets, inverse = np.unique(arr.reshape(n, -1), axis=0, return_inverse=True)
-    inverse = inverse.reshape(-1)
-    parts = [(np.flatnonzero(inverse == g), flat.reshape(arr.shape[1:])) for g, flat in enumerate(sets)]
-    answers = [answer(sel, a) for sel, a in parts]
-    out = np.empty((n,) + answers[0].shape[1:], dtype=answers[0].dtype)
-    for (sel, _), values in zip(parts, answers, strict=True):
-        out[sel] = values
-    return out
-
 
 class OracleClient:
     """Client of one service at ``url``; ``scenario`` is the default for every call (needed when
@@ -243,7 +193,7 @@ class OracleClient:
     def _connection(self) -> http.client.HTTPConnection:
         conn = getattr(self._local, "conn", None)
         if conn is None:
-            cls = _TLSConnection if self._https else _Connection
+            cls = TLSConnection if self._https else Connection
             conn = cls(self._host, self._port, timeout=self.timeout)
             self._local.conn = conn
         return conn
@@ -278,9 +228,9 @@ class OracleClient:
             try:
                 conn.request(method, self._prefix + path, body=payload, headers=headers)
                 resp = conn.getresponse()
-                data = _read(resp)
+                data = read_body(resp)
                 break
-            except _RETRIED as exc:
+            except RETRIED as exc:
                 self.close()
                 if attempt:
                     raise ServiceError(0, "connection", f"connection to {self.url} failed: {exc}") from None
@@ -404,8 +354,13 @@ class OracleClient:
         if z is not None and z.shape not in ((), (len(rows),)):
             raise ValueError(f"altitude must be a number or one per state (shape ({len(rows)},)), got shape {z.shape}")
         if actors is not None and np.ndim(actors) == 3:  # one pose set per row: one request per set
-            return _by_actor_set(len(rows), actors, lambda sel, a: self.densities(
-                robot, rows[sel], inside, scenario, a, None if z is None or z.ndim == 0 else z[sel]))
+            per_row = np.asarray(actors, dtype=np.float64)
+            if len(per_row) != len(rows) or not len(rows):
+                raise ValueError(f"actors must be one (n_actors, 3) set per state ({len(rows)} of them, at least "
+                                 f"one); got shape {per_row.shape}")
+            return by_row_set(per_row.reshape(len(rows), -1), lambda sel, a: self.densities(
+                robot, rows[sel], inside, scenario, a.reshape(per_row.shape[1:]),
+                None if z is None or z.ndim == 0 else z[sel]))
         if z is not None:
             grid = self.describe(scenario)
             poses = cell_poses(grid["grid"]["cell_size"], grid["motion"]["headings"], rows, z)

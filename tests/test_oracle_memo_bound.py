@@ -117,14 +117,3 @@ def test_two_million_poses_keep_latency_and_memory_flat_with_the_disk_cache_on(s
     assert last <= 2 * first, figures
     assert rss_at_clear[-1] - rss_at_clear[0] < 32, figures
 
-
-def test_row_sets_groups_equal_rows_exactly_even_when_the_hash_collides(monkeypatch):
-    from greedy_perspectives.oracle import memo
-
-    rows = np.array([[1.0, 2.0], [3.0, 4.0], [1.0, 2.0], [5.0, 6.0], [3.0, 4.0]])
-    sets, inverse = memo.row_sets(rows)
-    assert len(sets) == 3 and np.array_equal(sets[inverse], rows)
-    assert inverse[0] == inverse[2] and inverse[1] == inverse[4] and len({inverse[0], inverse[1], inverse[3]}) == 3
-    monkeypatch.setattr(memo, "_ROW_HASH", np.zeros(64, dtype=np.uint64))  # every row hashes alike
-    sets, inverse = memo.row_sets(rows)
-    assert np.array_equal(sets, [[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]]) and np.array_equal(inverse, [0, 1, 0, 2, 1])

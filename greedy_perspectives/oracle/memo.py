@@ -14,7 +14,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["POSED_TABLES", "check_altitude", "altitude_groups", "by_group", "memo_values", "row_sets"]
+__all__ = ["POSED_TABLES", "check_altitude", "altitude_groups", "by_group", "memo_values"]
 
 #: In-memory tables of explicit actor poses kept per oracle (each is one predicted step; a
 #: 15-step run with an 8-step window needs about 120; least recently used beyond are dropped).
@@ -101,22 +101,3 @@ def memo_values(table: _StateTable, states: np.ndarray) -> np.ndarray:
     """``(n, F) float32`` of ``table`` at states ``(n, 4)`` ``x, y, heading, t`` (all known)."""
     return table.values[states[:, 3], states[:, 0], states[:, 1], states[:, 2]]
 
-
-#: Odd 64-bit multipliers of :func:`row_sets`' row hash (fixed: the grouping is deterministic).
-_ROW_HASH = np.random.default_rng(20261216).integers(1, 2**63, 64, dtype=np.uint64) | np.uint64(1)
-
-
-def row_sets(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The distinct rows of ``rows (n, m) float64`` (no NaN, no -0.0: checked poses) and each row's
-    set: ``(sets (G, m), inverse (n,) int64)``, sets in the order of a 64-bit hash of their bytes.
-    Exact: the hash only proposes the groups, a collision falls back to ``np.unique(axis=0)``. A
-    row-wise ``np.unique`` sorts rows as raw bytes, about 20 times slower on a replan's query."""
-    words = np.ascontiguousarray(rows).view(np.uint64)  # (n, m)
-    mult = _ROW_HASH[np.arange(words.shape[1]) % len(_ROW_HASH)]
-    with np.errstate(over="ignore"):
-        key = (words * mult).sum(axis=1, dtype=np.uint64)
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    sets = rows[first]
-    if not (rows == sets[inverse]).all():
-        sets, inverse = np.unique(rows, axis=0, return_inverse=True)
-    return sets, inverse.reshape(-1)

@@ -16,7 +16,8 @@ import numpy as np
 
 from ..camera import state_poses
 from ..geometry import place_actors
-from .memo import POSED_TABLES, _PosedTable, row_sets
+from ..rowsets import row_sets
+from .memo import POSED_TABLES, _PosedTable
 
 if TYPE_CHECKING:
     from ..render.renderer import Renderer
