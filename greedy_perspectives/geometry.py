@@ -13,6 +13,7 @@ face areas here turn pixel counts into densities (paper eq. pixels).
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import math
 from dataclasses import dataclass
@@ -126,6 +127,16 @@ def _placed(mesh: ActorMesh, traj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return tris, corners
 
 
+@functools.lru_cache(maxsize=64)
+def _shared_mesh(shape: Box | Cylinder) -> ActorMesh:
+    """:func:`actor_mesh` of ``shape`` made once (shapes are frozen), arrays read-only: a receding
+    replan places the actors at a new pose set about 30 times per window."""
+    mesh = actor_mesh(shape)
+    for a in (mesh.vertices, mesh.face_of_triangle, mesh.face_areas, mesh.corners):
+        a.flags.writeable = False
+    return mesh
+
+
 def place_actors(actors: tuple[Actor, ...] | list[Actor], poses: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The actors drawn at explicit poses ``poses (n_actors, 3)`` float64 ``x, y, theta`` (m, m,
     rad) instead of a step of their trajectories: ``(triangles (n_tri, 3, 3) float32, corners
@@ -133,7 +144,7 @@ def place_actors(actors: tuple[Actor, ...] | list[Actor], poses: np.ndarray) -> 
     :attr:`SceneGeometry.actor_corners` (poses equal to step ``t``'s give those rows bit for bit)."""
     tris, corners = [], []
     for actor, pose in zip(actors, np.asarray(poses, dtype=np.float64)):
-        t3, c3 = _placed(actor_mesh(actor.shape), pose[None, :])
+        t3, c3 = _placed(_shared_mesh(actor.shape), pose[None, :])
         tris.append(t3)
         corners.append(c3)
     return np.concatenate(tris, axis=1)[0].astype(np.float32), np.stack(corners, axis=1)[0]

@@ -36,8 +36,10 @@ heading unchanged.
 
 Everything is vectorised over dense ``(T, nx, ny, K)`` arrays: the only Python loops run over the
 time steps and over the actions (27 for the paper's motion model), never over states. The cost is
-``O(T * n_actions * nx * ny * K)``; the number of reachable states is ``O(T^3)`` (paper section
-"Time Scaling Analysis").
+``O(T * n_actions * nx * ny * K)`` for :func:`build`; :func:`solve` computes step ``t`` only over
+the bounding box of the cells reachable at ``t`` (for a receding window of 8 steps from one start
+that is about a tenth of Split's map; the values are the same bit for bit). The number of reachable
+states is ``O(T^3)`` (paper section "Time Scaling Analysis").
 """
 
 from __future__ import annotations
@@ -142,11 +144,6 @@ def _push(a: np.ndarray, dx: int, dy: int, fill: float | bool) -> np.ndarray:
     sy, ty = _axis_slices(dy, a.shape[1])
     out[tx, ty] = a[sx, sy]
     return out
-
-
-def _pull(a: np.ndarray, dx: int, dy: int, fill: float | bool) -> np.ndarray:
-    """``out[x, y] = a[x + dx, y + dy]`` (backward look-up); targets off the map give ``fill``."""
-    return _push(a, -dx, -dy, fill)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -319,26 +316,42 @@ def _check_reward(reward: np.ndarray, reach: np.ndarray) -> np.ndarray:
 
 def _backward(space: StateSpace, reward: np.ndarray, bonus: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Backward induction: ``values (T, nx, ny, K) float64`` (``-inf`` where unreachable or a dead
-    end) and ``policy (T-1, nx, ny, K) int64`` (the best action index, first maximum wins)."""
+    end) and ``policy (T-1, nx, ny, K) int64`` (the best action index, first maximum wins; 0 where
+    unreachable).
+
+    Step ``t`` is computed only over the bounding box of ``reachable[t]`` (a window plan from one
+    start reaches a small part of the map early on), from ``V[t+1]`` padded with ``-inf`` around
+    the map and with its headings repeated, so that each action's successor values are a view
+    (no copy) and ``q[a] = bonus[a] + V[t+1][x+dx, y+dy, (h+dh) % K]`` is one addition: the same
+    operations, in the same order, as over the whole map, so the values are the same bit for bit.
+    """
     reach = space.reachable
     T, nx, ny, K = reach.shape
-    n_turns = len(space.turns)
+    turns = [int(dh) % K for dh in space.turns]  # a turn dh reads headings (h + dh) % K: offset dh % K
+    n_turns = len(turns)
+    r = int(np.abs(space.moves).max()) if len(space.moves) else 0  # the longest move, cells
     values = np.full((T, nx, ny, K), -np.inf, dtype=np.float64)  # (T, nx, ny, K) float64
     policy = np.zeros((max(T - 1, 0), nx, ny, K), dtype=np.int64)  # (T-1, nx, ny, K) action index
     values[T - 1] = np.where(reach[T - 1], reward[T - 1], -np.inf)
-    q = np.empty((len(bonus), nx, ny, K), dtype=np.float64)  # (n_actions, nx, ny, K) float64
+    padded = np.full((nx + 2 * r, ny + 2 * r, 2 * K), -np.inf)  # (nx+2r, ny+2r, 2K): V[t+1], -inf off the map
     for t in range(T - 2, -1, -1):
-        nxt = values[t + 1]  # -inf wherever the successor is unreachable (so invalid moves lose)
+        xs, ys = np.nonzero(reach[t].any(axis=2))
+        if not len(xs):
+            continue  # nothing reachable at t: values stay -inf
+        x0, x1, y0, y1 = int(xs.min()), int(xs.max()) + 1, int(ys.min()), int(ys.max()) + 1
+        padded[r:r + nx, r:r + ny, :K] = values[t + 1]
+        padded[r:r + nx, r:r + ny, K:] = values[t + 1]
+        q = np.empty((len(bonus), x1 - x0, y1 - y0, K), dtype=np.float64)  # (n_actions, bx, by, K)
         for m, (dx, dy) in enumerate(space.moves):
-            moved = _pull(nxt, int(dx), int(dy), -np.inf)  # moved[x, y, h] = V[t+1][x+dx, y+dy, h]
-            for j, dh in enumerate(space.turns):
+            succ = padded[r + x0 + int(dx):r + x1 + int(dx), r + y0 + int(dy):r + y1 + int(dy)]
+            for j, s in enumerate(turns):
                 a = m * n_turns + j
-                # q[a][x, y, h] = bonus[a] + V[t+1][x+dx, y+dy, (h+dh) % K]
-                q[a] = bonus[a] + np.roll(moved, -int(dh), axis=2)
-        best = np.argmax(q, axis=0)  # (nx, ny, K) int64: first maximum wins (the tie-break rule)
-        best_q = np.take_along_axis(q, best[None], axis=0)[0]  # (nx, ny, K) float64
-        values[t] = np.where(reach[t], reward[t] + best_q, -np.inf)
-        policy[t] = best
+                np.add(bonus[a], succ[:, :, s:s + K], out=q[a])
+        best = np.argmax(q, axis=0)  # (bx, by, K) int64: first maximum wins (the tie-break rule)
+        best_q = np.take_along_axis(q, best[None], axis=0)[0]  # (bx, by, K) float64
+        box = (slice(x0, x1), slice(y0, y1))
+        values[t][box] = np.where(reach[t][box], reward[t][box] + best_q, -np.inf)
+        policy[t][box] = best
     return values, policy
 
 

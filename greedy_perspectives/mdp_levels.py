@@ -265,7 +265,7 @@ def _backward(space: LevelSpace, reward: np.ndarray, bonus: np.ndarray) -> tuple
 
 
 def _pull_into(out: np.ndarray, a: np.ndarray, dx: int, dy: int) -> None:
-    """``out[x, y] = a[x + dx, y + dy]``, ``-inf`` where that is off the map (``_pull`` in place)."""
+    """``out[x, y] = a[x + dx, y + dy]``, ``-inf`` where that is off the map (a backward shift, in place)."""
     out.fill(-np.inf)
     sx, tx = _axis_slices(-dx, a.shape[0])
     sy, ty = _axis_slices(-dy, a.shape[1])

@@ -250,6 +250,43 @@ def test_solve_matches_brute_force_with_larger_translation_radius():
         assert_feasible(sol, world, motion, (3, 3, 2))
 
 
+def plain_values(world, motion, space, reward, eps, rule):
+    """Value-to-go by a Python loop over every state of the whole map (no bounding box)."""
+    T, nx, ny, K = space.reachable.shape
+    acts = action_list(world, motion)
+    bonus = [eps if (dx == 0 and dy == 0 if rule == "paper" else dx + dy == 0) else 0.0 for dx, dy, _ in acts]
+    V = np.full((T, nx, ny, K), -np.inf)
+    V[T - 1][space.reachable[T - 1]] = reward[T - 1][space.reachable[T - 1]]
+    for t in range(T - 2, -1, -1):
+        for x, y, h in itertools.product(range(nx), range(ny), range(K)):
+            if space.reachable[t, x, y, h]:
+                best = -np.inf
+                for b, (dx, dy, dh) in zip(bonus, acts):
+                    u, v = x + dx, y + dy
+                    if 0 <= u < nx and 0 <= v < ny:
+                        best = max(best, b + V[t + 1, u, v, (h + dh) % K])
+                V[t, x, y, h] = reward[t, x, y, h] + best
+    return V
+
+
+@pytest.mark.parametrize("start, max_translation", [((0, 0, 3), 1.5), ((5, 4, 0), 2.0), ((3, 3, 5), 1.5)])
+def test_values_over_the_reachable_boxes_equal_a_plain_loop_over_the_whole_map_bit_for_bit(start, max_translation):
+    # solve computes each step only over the bounding box of the states reachable then; starts
+    # at a corner, at an edge with radius-2 moves and inside, with reserved cells making dead ends
+    rng = np.random.default_rng(sum(start))
+    T = 5
+    world = make_world(horizon=T, blocked=BLOCKED_6x6)
+    motion = make_motion(8, max_translation=max_translation)
+    reserved = rng.random((T, 6, 6)) < 0.25
+    reward = rng.integers(0, 3, (T, 6, 6, 8)).astype(float)  # many ties
+    for rule in ("paper", "authors"):
+        space = mdp.build(world, motion, start, reserved=reserved)
+        sol = mdp.solve(space, reward, 0.5, rule)
+        expected = plain_values(world, motion, space, reward, 0.5, rule)
+        assert np.array_equal(sol.values, expected)
+        assert not space.reachable[1].any(axis=2).all()  # step 1's box is a part of the map
+
+
 def test_values_are_minus_inf_exactly_where_unreachable():
     rng = np.random.default_rng(3)
     T = 4
@@ -505,7 +542,7 @@ def test_a_shift_longer_than_the_map_leaves_only_the_fill(d):
     a = np.arange(6 * 4, dtype=float).reshape(6, 4)
     assert np.array_equal(mdp._push(a, d, 0, -1.0), np.full((6, 4), -1.0))
     assert np.array_equal(mdp._push(a, 0, d, -1.0), np.full((6, 4), -1.0))
-    assert np.array_equal(mdp._pull(a, d, d, 0.0), np.zeros((6, 4)))
+    assert np.array_equal(mdp._push(a, -d, -d, 0.0), np.zeros((6, 4)))
 
 
 def test_a_shift_by_the_map_size_minus_one_keeps_exactly_one_row():

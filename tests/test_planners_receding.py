@@ -56,6 +56,32 @@ def test_receding_on_the_tiny_world(tmp_path, make_renderer, replan_every):
         assert _same_plan(cv, again)  # deterministic
 
 
+def test_leaving_out_the_current_states_reward_changes_no_window_plan(split, split_renderer, monkeypatch):
+    # a window's step 0 holds only the robots' current states, so its densities are not asked
+    # (zero); asking them with the true actors, as before, must give the same plan bit for bit
+    from greedy_perspectives.planners import receding
+
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        lean = plan_receding(split, o, 1, window=4, replan_every=2)
+        queried = []
+        plain = receding._Window.densities
+
+        def with_step_0(self, robot, states):
+            out = plain(self, robot, states)
+            now = states[:, 3] == 0
+            assert not out[now].any()
+            queried.append(int(now.sum()))
+            q = states[now].copy()
+            q[:, 3] += self.k
+            out[now] = self.oracle.densities(robot, q)  # the true actors at step k
+            return out
+
+        monkeypatch.setattr(receding._Window, "densities", with_step_0)
+        full = plan_receding(split, o, 1, window=4, replan_every=2)
+        assert sum(queried) == len(queried) == split.n_robots * len(full.measured["replans"])
+        assert _same_plan(lean, full)
+
+
 def test_predictors_give_the_documented_poses(split):
     true = np.stack([a.trajectory for a in split.actors], axis=1)
     assert np.array_equal(make_predictor("scripted", split)(true[:4], 3), true[4:7])

@@ -100,7 +100,9 @@ class PosedActors:
             self.stats.hits += len(states) - n_missing
             self.stats.misses += n_missing
             if n_missing:
-                sel = np.unique(states[~known][:, :3], axis=0)
+                miss = states[~known]
+                flat = np.unique(np.ravel_multi_index((miss[:, 0], miss[:, 1], miss[:, 2]), self._shape[1:]))
+                sel = np.stack(np.unravel_index(flat, self._shape[1:]), axis=1)  # (m, 3) rows in C order, each once
                 poses = state_poses(self.scenario.world, self._shape[3], sel, altitude)
                 jobs.append((poses, 0, place_actors(self.scenario.actors, actors)))
                 places.append((table, sel))

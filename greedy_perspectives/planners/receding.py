@@ -8,11 +8,13 @@ greedy planner (paper Alg. 1, robots in ``order``, inter-robot constraints on) p
 ``L``-step window from the robots' current states: robot ``i``'s single-robot MDP
 (:func:`greedy_perspectives.mdp.build` with horizon ``L``, local step ``j`` = global ``k + j``)
 rewards each state with its marginal view gain on top of the robots before it in the window,
-with the actors drawn at the true poses at ``j = 0`` and the predicted ones after
-(``oracle.densities(..., actors=...)``, one actor pose set per row: a robot's predicted steps are
-one query, which :class:`~greedy_perspectives.oracle.RewardOracle` renders as one job list in
-both render processes). The robots execute the first ``min(K, L-1)`` steps; repeat
-until the horizon. The executed trajectories are then scored on the **true** trajectories.
+with the actors drawn at the predicted poses (``oracle.densities(..., actors=...)``, one actor
+pose set per row: a robot's predicted steps are one query, which
+:class:`~greedy_perspectives.oracle.RewardOracle` renders as one job list in both render
+processes). Local step ``j = 0`` holds only the robots' current states; its reward is the same for
+every window plan, so it is not asked (zero; the plan is the same bit for bit). The robots
+execute the first ``min(K, L-1)`` steps; repeat until the horizon. The executed trajectories are
+then scored on the **true** trajectories.
 
 Constraints in a window (as the offline planner's, so that the ``scripted`` predictor with
 ``W >= T - 1`` gives exactly the offline sequential plan): robot ``i`` may not enter a cell that a
@@ -76,10 +78,10 @@ def check_receding_options(window: Any, replan_every: Any, predictor: Any, noise
 class _Window:
     """One replan: the sequential greedy plan of an ``L``-step window from the current states."""
 
-    def __init__(self, sc: Scenario, oracle: DensityOracle, k: int, actors: list[np.ndarray | None],
-                 eps: float, rule: str):
-        self.sc, self.oracle, self.k, self.actors = sc, oracle, k, actors  # actors[j]: (A, 3) or None (true)
-        self.L = len(actors)
+    def __init__(self, sc: Scenario, oracle: DensityOracle, k: int, predicted: np.ndarray, eps: float, rule: str):
+        self.sc, self.oracle, self.k = sc, oracle, k
+        self.predicted = predicted  # (L-1, A, 3) float64: the actors at local steps 1..L-1
+        self.L = len(predicted) + 1
         self.eps, self.rule = eps, rule
         self.nx, self.ny = sc.world.shape
         self.K = sc.motion.headings
@@ -87,20 +89,18 @@ class _Window:
         self.states = np.zeros(sc.n_robots, dtype=np.int64)  # states explored per robot
 
     def densities(self, robot: int, states: np.ndarray) -> np.ndarray:
-        """``(n, F) float32`` for local states ``(n, 4)`` (t local): the steps with the true actors
-        in one oracle query, the predicted steps in another, one actor pose set per row (so the
-        oracle renders the whole window as one job list, in both render processes)."""
-        out = np.empty((len(states), self.oracle.n_faces), dtype=np.float32)
-        q = states.copy()
-        q[:, 3] += self.k
-        predicted = np.array([a is not None for a in self.actors], dtype=bool)  # (L,) per local step
-        rows = predicted[states[:, 3]]
-        if not rows.all():
-            out[~rows] = self.oracle.densities(robot, q[~rows])
+        """``(n, F) float32`` for local states ``(n, 4)`` (t local): the predicted steps in one
+        oracle query, one actor pose set per row (so the oracle renders the whole window as one
+        job list, in both render processes); zeros at local step 0. That step holds only each
+        robot's current state, whose reward (and marginal gain) is the same for every window
+        plan, so no decision depends on it; the executed states are scored on the true actors
+        afterwards (:func:`_score`)."""
+        out = np.zeros((len(states), self.oracle.n_faces), dtype=np.float32)
+        rows = states[:, 3] > 0
         if rows.any():
-            pred = np.stack([a for a in self.actors if a is not None])  # (P, A, 3)
-            slot = np.cumsum(predicted) - 1  # local step -> its row of pred
-            out[rows] = self.oracle.densities(robot, q[rows], actors=pred[slot[states[rows, 3]]])
+            q = states[rows].copy()
+            q[:, 3] += self.k
+            out[rows] = self.oracle.densities(robot, q, actors=self.predicted[states[rows, 3] - 1])
         return out
 
     def plan(self, current: np.ndarray, held: np.ndarray, order: Sequence[int]) -> dict[int, np.ndarray]:
@@ -184,7 +184,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
         pred = np.asarray(predict(true[:k + 1].copy(), steps), dtype=np.float64)
         if pred.shape != (steps, sc.n_actors, 3):
             raise ValueError(f"the predictor returned shape {pred.shape}, expected {(steps, sc.n_actors, 3)}")
-        win = _Window(sc, oracle, k, [None] + list(pred), eps, rule)
+        win = _Window(sc, oracle, k, pred, eps, rule)
         fallback = False
         try:
             trajs = win.plan(executed[k], starts[:, :2], order)
