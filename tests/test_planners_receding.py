@@ -32,7 +32,10 @@ def test_scripted_full_window_equals_the_offline_sequential_plan_on_split(split,
         rec = plan("receding", split, o, 2, window=split.horizon, predictor="scripted")
         assert _same_plan(offline, rec)
         assert rec.planner == "receding" and len(rec.measured["replans"]) == split.horizon - 1
-        assert rec.cache["misses"] == 0  # the scripted future is the stored trajectories' entries
+        # the scripted future is the stored steps: asked from their dense memo, no posed table (the
+        # few misses are the cells other robots hold, which a window asks and the offline plan never
+        # explores)
+        assert not o._posed and rec.cache["misses"] < 0.01 * rec.cache["hits"]
         short = plan_receding(split, o, 2, window=3, predictor="scripted")
         assert collisions(short, split) == (0, 0, 0)
 

@@ -9,12 +9,13 @@ greedy planner (paper Alg. 1, robots in ``order``, inter-robot constraints on) p
 (:func:`greedy_perspectives.mdp.build` with horizon ``L``, local step ``j`` = global ``k + j``)
 rewards each state with its marginal view gain on top of the robots before it in the window,
 with the actors drawn at the predicted poses (``oracle.densities(..., actors=...)``, one actor
-pose set per row: a robot's predicted steps are one query, which
-:class:`~greedy_perspectives.oracle.RewardOracle` renders as one job list in both render
-processes). Local step ``j = 0`` holds only the robots' current states; its reward is the same for
-every window plan, so it is not asked (zero; the plan is the same bit for bit). The robots
-execute the first ``min(K, L-1)`` steps; repeat until the horizon. The executed trajectories are
-then scored on the **true** trajectories.
+pose set per row). The window's states of all robots with one camera are one query, asked before
+the robots plan (each robot's reachable states with no cell held by another robot, a superset of
+what it explores), which :class:`~greedy_perspectives.oracle.RewardOracle` renders as one job list
+in both render processes. Local step ``j = 0`` holds only the robots' current states; its reward
+is the same for every window plan, so it is not asked (zero; the plan is the same bit for bit).
+The robots execute the first ``min(K, L-1)`` steps; repeat until the horizon. The executed
+trajectories are then scored on the **true** trajectories.
 
 Constraints in a window (as the offline planner's, so that the ``scripted`` predictor with
 ``W >= T - 1`` gives exactly the offline sequential plan): robot ``i`` may not enter a cell that a
@@ -88,20 +89,48 @@ class _Window:
         self.seconds = {"build": 0.0, "solve": 0.0}
         self.states = np.zeros(sc.n_robots, dtype=np.int64)  # states explored per robot
 
-    def densities(self, robot: int, states: np.ndarray) -> np.ndarray:
-        """``(n, F) float32`` for local states ``(n, 4)`` (t local): the predicted steps in one
-        oracle query, one actor pose set per row (so the oracle renders the whole window as one
-        job list, in both render processes); zeros at local step 0. That step holds only each
-        robot's current state, whose reward (and marginal gain) is the same for every window
-        plan, so no decision depends on it; the executed states are scored on the true actors
-        afterwards (:func:`_score`)."""
-        out = np.zeros((len(states), self.oracle.n_faces), dtype=np.float32)
-        rows = states[:, 3] > 0
-        if rows.any():
+    def ask(self, current: np.ndarray) -> None:
+        """Ask the oracle once per camera for the window states of all its robots (each robot's
+        reachable states from ``current (N, 3)`` with no cell held by another robot: a superset
+        of what any of its window plans explores), so that a replan is one or two large queries,
+        which the oracle shares between its render processes, and not one small query per
+        robot. Local step 0 is not asked (zero): it holds only each robot's current state, whose
+        reward (and marginal gain) is the same for every window plan, so no decision depends on
+        it; the executed states are scored on the true actors afterwards (:func:`_score`)."""
+        groups: dict[object, list[int]] = {}
+        for i, robot in enumerate(self.sc.robots):
+            groups.setdefault(robot.camera, []).append(i)
+        self._asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        for robots in groups.values():
+            t0 = time.perf_counter()
+            parts = [mdp.build(self.sc.world, self.sc.motion, tuple(int(v) for v in current[i]), horizon=self.L)
+                     .all_states() for i in robots]
+            self.seconds["build"] += time.perf_counter() - t0
+            flat = np.unique(np.concatenate([self._flat(st) for st in parts]))
+            states = np.stack(np.unravel_index(flat, (self.L, self.nx, self.ny, self.K)), axis=1)[:, [1, 2, 3, 0]]
+            dens = np.zeros((len(states), self.oracle.n_faces), dtype=np.float32)
+            rows = states[:, 3] > 0
             q = states[rows].copy()
             q[:, 3] += self.k
-            out[rows] = self.oracle.densities(robot, q, actors=self.predicted[states[rows, 3] - 1])
-        return out
+            dens[rows] = self.oracle.densities(robots[0], q, actors=self.predicted[states[rows, 3] - 1])
+            index = np.full((self.L, self.nx, self.ny, self.K), -1, dtype=np.int64)  # local state -> row of dens
+            index.reshape(-1)[flat] = np.arange(len(flat))
+            for i in robots:
+                self._asked[i] = (index, dens)
+
+    def _flat(self, states: np.ndarray) -> np.ndarray:
+        """``(n,) int64`` flat indices into ``(L, nx, ny, K)`` of local states ``(n, 4)`` x, y, h, t."""
+        x, y, h, t = states.T
+        return np.ravel_multi_index((t, x, y, h), (self.L, self.nx, self.ny, self.K))
+
+    def densities(self, robot: int, states: np.ndarray) -> np.ndarray:
+        """``(n, F) float32`` for local states ``(n, 4)`` (t local) of one of ``robot``'s window
+        plans, from what :meth:`ask` got."""
+        index, dens = self._asked[robot]
+        rows = index.reshape(-1)[self._flat(states)]
+        if (rows < 0).any():  # cannot happen: a plan explores a subset of what ask() asked
+            raise RuntimeError(f"robot {robot}: a window state was not asked")
+        return dens[rows]
 
     def plan(self, current: np.ndarray, held: np.ndarray, order: Sequence[int]) -> dict[int, np.ndarray]:
         """Window trajectories ``(L, 3)`` per robot from ``current (N, 3)``; ``held (N, 2)``: the
@@ -185,6 +214,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
         if pred.shape != (steps, sc.n_actors, 3):
             raise ValueError(f"the predictor returned shape {pred.shape}, expected {(steps, sc.n_actors, 3)}")
         win = _Window(sc, oracle, k, pred, eps, rule)
+        win.ask(executed[k])
         fallback = False
         try:
             trajs = win.plan(executed[k], starts[:, :2], order)
