@@ -103,8 +103,9 @@ class _Window:
         self._asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for robots in groups.values():
             t0 = time.perf_counter()
-            parts = [mdp.build(self.sc.world, self.sc.motion, tuple(int(v) for v in current[i]), horizon=self.L)
-                     .all_states() for i in robots]
+            parts = [mdp.build(self.sc.world, self.sc.motion, (int(current[i, 0]), int(current[i, 1]),
+                                                                int(current[i, 2])), horizon=self.L).all_states()
+                     for i in robots]
             self.seconds["build"] += time.perf_counter() - t0
             flat = np.unique(np.concatenate([self._flat(st) for st in parts]))
             states = np.stack(np.unravel_index(flat, (self.L, self.nx, self.ny, self.K)), axis=1)[:, [1, 2, 3, 0]]
