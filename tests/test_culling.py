@@ -159,6 +159,7 @@ def test_scissor_units_are_each_views_disjoint_cover_in_view_order():
     got = scissor_units(rects, shown)
     assert got == want and all(type(v) is int for _, r in got for v in r)
     assert (shown.sum(axis=1) == 1).sum() > 20  # the one-actor path is exercised
+    assert (shown.sum(axis=1) == 2).sum() > 20  # and the two-actor one (_pair_covers)
 
 
 # ------------------------------------------------------------------------------------------------
@@ -246,6 +247,41 @@ def test_boxes_closer_than_min_distance_are_not_used():
     eye = np.array([[5.0, 4.9, 1.0]])  # 0.1 m in front of the wall
     assert hidden_actors(eye, ACTOR, WALL).tolist() == [[True]]
     assert hidden_actors(eye, ACTOR, WALL, min_distance=0.2).tolist() == [[False]]
+
+
+def plain_hidden(eyes, corners, boxes, margin=0.01, min_distance=0.0):
+    """hidden_actors by the slab test of every (eye, actor, box), one at a time (no pre-filter)."""
+    out = np.zeros((len(eyes), len(corners)), dtype=bool)
+    for i, e in enumerate(eyes):
+        for a, c in enumerate(corners):
+            for lo0, hi0 in boxes:
+                lo, hi = lo0 + margin, hi0 - margin
+                if not (hi > lo).all() or np.linalg.norm(np.maximum(np.maximum(lo0 - e, e - hi0), 0.0)) < min_distance:
+                    continue
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    inv = 1.0 / (c - e)
+                    t1, t2 = (lo - e) * inv, (hi - e) * inv
+                bad = np.isnan(t1) | np.isnan(t2)
+                tmin = np.where(bad, np.inf, np.fmin(t1, t2)).max(axis=-1)
+                tmax = np.where(bad, -np.inf, np.fmax(t1, t2)).min(axis=-1)
+                out[i, a] |= bool(((tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)).all())
+    return out
+
+
+def test_the_pre_filter_drops_only_triples_the_slab_test_rejects():
+    # a random city of boxes and actors; eyes on a grid (many exactly on box planes), a few
+    # exactly at actor corner heights, and chunks smaller than the number of eyes
+    rng = np.random.default_rng(21)
+    hm = np.where(rng.random((10, 10)) < 0.35, rng.integers(1, 7, (10, 10)).astype(float), 0.0)
+    boxes = occluder_boxes(hm, 1.0)
+    corners = np.stack([box_corners((x, y, 0.0), (x + w, y + w, 2.0)) for x, y, w in
+                        rng.uniform((0, 0, 0.4), (9, 9, 1.0), (4, 3))])
+    eyes = np.concatenate([np.stack(np.meshgrid(np.arange(0.0, 10.5, 1.0), np.arange(0.0, 10.5, 1.0), [1.0, 2.0, 5.0],
+                                                indexing="ij"), -1).reshape(-1, 3), rng.uniform(0, 10, (40, 3))])
+    for md in (0.0, 0.5):
+        got = hidden_actors(eyes, corners, boxes, min_distance=md, chunk=97)
+        assert np.array_equal(got, plain_hidden(eyes, corners, boxes, min_distance=md))
+    assert 20 < got.sum() < got.size - 20  # both answers occur
 
 
 def test_no_boxes_or_no_eyes_prove_nothing():

@@ -133,21 +133,23 @@ def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int,
 
     Overlapping rectangles are replaced by their bounding box until none overlap; two rectangles
     are also merged when their bounding box adds at most ``slack`` pixels (one more scissored
-    pass costs about as much as that many pixels). Deterministic: the input order decides ties.
+    pass costs about as much as that many pixels). Deterministic: the input order decides ties
+    (the first pair ``i < j`` in order that merges is merged into ``i``, then the search starts
+    again).
     """
-    boxes = [list(map(int, r)) for r in rects]
+    boxes = [tuple(r) for r in np.asarray(rects, dtype=np.int64).tolist()]
     merged = True
     while merged and len(boxes) > 1:
         merged = False
         for i in range(len(boxes)):
-            a = boxes[i]
+            a0, a1, a2, a3 = boxes[i]
+            a_area = (a2 - a0) * (a3 - a1)
             for j in range(i + 1, len(boxes)):
-                b = boxes[j]
-                bx0, by0, bx1, by1 = min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3])
-                overlap = a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
-                area = (bx1 - bx0) * (by1 - by0)
-                if overlap or area <= (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) + slack:
-                    boxes[i] = [bx0, by0, bx1, by1]
+                b0, b1, b2, b3 = boxes[j]
+                x0, y0, x1, y1 = min(a0, b0), min(a1, b1), max(a2, b2), max(a3, b3)
+                overlap = a0 < b2 and b0 < a2 and a1 < b3 and b1 < a3
+                if overlap or (x1 - x0) * (y1 - y0) <= a_area + (b2 - b0) * (b3 - b1) + slack:
+                    boxes[i] = (x0, y0, x1, y1)
                     del boxes[j]
                     merged = True
                     break
@@ -159,14 +161,37 @@ def disjoint_cover(rects: np.ndarray, slack: int = 2048) -> list[tuple[int, int,
 def scissor_units(actor_rects: np.ndarray, shown: np.ndarray) -> list[tuple[int, tuple[int, int, int, int]]]:
     """The scissored passes ``(view, (x, y, width, height))`` of views with pixel bounds
     ``actor_rects (m, A, 4)`` int64 x0, y0, x1, y1 per actor and ``shown (m, A)`` bool, in view
-    order: :func:`disjoint_cover` of each view's shown actors (a view showing one actor: its
-    rectangle, taken for all such views in one numpy pass)."""
+    order: :func:`disjoint_cover` of each view's shown actors. Views showing one actor (their
+    rectangle) and two actors (:func:`_pair_covers`) are taken in one numpy pass each."""
     n_shown = shown.sum(axis=1)
     one = actor_rects[np.arange(len(shown)), shown.argmax(axis=1)]  # (m, 4): the first shown actor's
     one[:, 2:] -= one[:, :2]
     singles = [tuple(r) for r in one.tolist()]
+    pairs = _pair_covers(actor_rects, shown, n_shown == 2)
     return [(k, rect) for k in range(len(shown))
-            for rect in ([singles[k]] if n_shown[k] == 1 else disjoint_cover(actor_rects[k][shown[k]]))]
+            for rect in ([singles[k]] if n_shown[k] == 1 else pairs[k] if n_shown[k] == 2
+                         else disjoint_cover(actor_rects[k][shown[k]]))]
+
+
+def _pair_covers(actor_rects: np.ndarray, shown: np.ndarray, two: np.ndarray,
+                 slack: int = 2048) -> dict[int, list[tuple[int, int, int, int]]]:
+    """:func:`disjoint_cover` of the views ``two (m,) bool`` that show exactly two actors, for all
+    of them in one numpy pass: their bounding box where the rectangles overlap or the box adds at
+    most ``slack`` pixels, else both rectangles, first shown actor first."""
+    rows = np.flatnonzero(two)
+    if not len(rows):
+        return {}
+    order = np.argsort(~shown[rows], axis=1, kind="stable")[:, :2]  # the two shown actors, in actor order
+    a = actor_rects[rows[:, None], order]  # (p, 2, 4) x0, y0, x1, y1
+    p, q = a[:, 0], a[:, 1]
+    lo, hi = np.minimum(p[:, :2], q[:, :2]), np.maximum(p[:, 2:], q[:, 2:])
+    overlap = (p[:, 0] < q[:, 2]) & (q[:, 0] < p[:, 2]) & (p[:, 1] < q[:, 3]) & (q[:, 1] < p[:, 3])
+    area = lambda r: (r[..., 2] - r[..., 0]) * (r[..., 3] - r[..., 1])  # noqa: E731
+    merge = overlap | ((hi - lo).prod(axis=1) <= area(p) + area(q) + slack)
+    box = np.concatenate([lo, hi - lo], axis=1).tolist()
+    xywh = np.concatenate([a[..., :2], a[..., 2:] - a[..., :2]], axis=2).tolist()  # (p, 2, 4)
+    return {int(k): [tuple(box[i])] if merge[i] else [tuple(xywh[i][0]), tuple(xywh[i][1])]
+            for i, k in enumerate(rows.tolist())}
 
 
 def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8) -> np.ndarray:
@@ -208,16 +233,27 @@ def occluder_boxes(height_map: np.ndarray, grid_size: float, max_levels: int = 8
     return b.reshape(-1, 2, 3)
 
 
+#: Slack (m) of :func:`hidden_actors`' pre-filter: far above the rounding of the slab test, far
+#: below the 0.01 m the boxes are shrunk by, so the filter drops only (eye, actor, box) triples
+#: that the exact test rejects too.
+_SPAN_SLACK = 1e-6
+
+
 def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, margin: float = 0.01,
                   min_distance: float = 0.0, chunk: int = 256) -> np.ndarray:
     """``(n_eyes, n_actors) bool``: the actor is hidden from the eye by one solid box.
 
-    True when the segment from the eye to every corner of the actor's bounding box passes through
-    one box shrunk by ``margin``. The set of points whose segment to the eye meets a convex box is
-    convex, so the whole actor is then behind that box: no pixel of it can be seen, with a margin
-    far above depth-buffer and sub-pixel precision. Boxes closer to the eye than ``min_distance``
-    (the near plane's reach, which could clip their faces) are not used. Conservative: False
-    proves nothing.
+    ``eyes (n, 3)`` and ``corners (n_actors, 8, 3)`` float64 m; ``boxes (B, 2, 3)`` float64 m,
+    lo and hi corners (:func:`occluder_boxes`). True when the segment from the eye to every corner
+    of the actor's bounding box passes through one box shrunk by ``margin``. The set of points
+    whose segment to the eye meets a convex box is convex, so the whole actor is then behind that
+    box: no pixel of it can be seen, with a margin far above depth-buffer and sub-pixel
+    precision. Boxes closer to the eye than ``min_distance`` (the near plane's reach, which could
+    clip their faces) are not used. Conservative: False proves nothing.
+
+    Only (eye, actor, box) triples where, on every axis, the box meets the span from the eye to
+    the actor's corners (within :data:`_SPAN_SLACK`; a segment that meets a box meets it on every
+    axis) get the slab test, element for element the arithmetic of testing them all.
     """
     n, a = len(eyes), corners.shape[0]
     out = np.zeros((n, a), dtype=bool)
@@ -230,24 +266,30 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
     full_lo, full_hi = boxes[keep, 0], boxes[keep, 1]
     if not len(lo):
         return out
+    c_lo, c_hi = corners.min(axis=1)[None, :, None], corners.max(axis=1)[None, :, None]  # (1, A, 1, 3)
     for s in range(0, n, chunk):
-        e = eyes[s:s + chunk, None, None, None, :]  # (m, 1, 1, 1, 3)
-        d = corners[None, :, :, None, :] - e  # (m, A, 8, 1, 3)
+        ee = eyes[s:s + chunk, None, :]  # (m, 1, 3)
+        gap = np.maximum(np.maximum(full_lo - ee, ee - full_hi), 0.0)  # (m, B, 3)
+        far_enough = np.linalg.norm(gap, axis=-1) >= min_distance  # (m, B)
+        e4 = ee[:, :, None, :]  # (m, 1, 1, 3)
+        meets = ((lo <= np.maximum(e4, c_lo) + _SPAN_SLACK) & (hi >= np.minimum(e4, c_hi) - _SPAN_SLACK)).all(axis=-1)
+        ie, ia, ib = np.nonzero(meets & far_enough[:, None, :])  # (p,) each: candidate triples
+        if not len(ie):
+            continue
+        e = ee[ie]  # (p, 1, 3)
+        d = corners[ia] - e  # (p, 8, 3)
         with np.errstate(divide="ignore", invalid="ignore"):
             inv = 1.0 / d
-            t1 = (lo - e) * inv  # (m, A, 8, B, 3)
-            t2 = (hi - e) * inv
+            t1 = (lo[ib][:, None] - e) * inv  # (p, 8, 3)
+            t2 = (hi[ib][:, None] - e) * inv
         tmin = np.fmin(t1, t2)
         tmax = np.fmax(t1, t2)
         # a zero direction component with the eye on a slab plane gives nan: count it as a miss
         bad = np.isnan(t1) | np.isnan(t2)
         tmin = np.where(bad, np.inf, tmin).max(axis=-1)
         tmax = np.where(bad, -np.inf, tmax).min(axis=-1)
-        hit = (tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)  # (m, A, 8, B)
-        ee = eyes[s:s + chunk, None, :]  # (m, 1, 3)
-        gap = np.maximum(np.maximum(full_lo - ee, ee - full_hi), 0.0)  # (m, B, 3)
-        far_enough = np.linalg.norm(gap, axis=-1) >= min_distance  # (m, B)
-        out[s:s + chunk] = (hit.all(axis=2) & far_enough[:, None, :]).any(axis=-1)
+        hit = ((tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)).all(axis=1)  # (p,) every corner
+        out[s + ie[hit], ia[hit]] = True
     return out
 
 
