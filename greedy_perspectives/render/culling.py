@@ -252,8 +252,10 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
     clip their faces) are not used. Conservative: False proves nothing.
 
     Only (eye, actor, box) triples where, on every axis, the box meets the span from the eye to
-    the actor's corners (within :data:`_SPAN_SLACK`; a segment that meets a box meets it on every
-    axis) get the slab test, element for element the arithmetic of testing them all.
+    the actor's corners, and the segment to the centre of the corners meets the box (both within
+    :data:`_SPAN_SLACK`: necessary, as a segment that meets a box meets it on every axis, and the
+    segment to any point between the corners passes through a box that all eight pass through)
+    get the eight-corner slab test, element for element the arithmetic of testing them all.
     """
     n, a = len(eyes), corners.shape[0]
     out = np.zeros((n, a), dtype=bool)
@@ -267,6 +269,7 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
     if not len(lo):
         return out
     c_lo, c_hi = corners.min(axis=1)[None, :, None], corners.max(axis=1)[None, :, None]  # (1, A, 1, 3)
+    centres = corners.mean(axis=1)  # (A, 3)
     for s in range(0, n, chunk):
         ee = eyes[s:s + chunk, None, :]  # (m, 1, 3)
         gap = np.maximum(np.maximum(full_lo - ee, ee - full_hi), 0.0)  # (m, B, 3)
@@ -274,6 +277,9 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         e4 = ee[:, :, None, :]  # (m, 1, 1, 3)
         meets = ((lo <= np.maximum(e4, c_lo) + _SPAN_SLACK) & (hi >= np.minimum(e4, c_hi) - _SPAN_SLACK)).all(axis=-1)
         ie, ia, ib = np.nonzero(meets & far_enough[:, None, :])  # (p,) each: candidate triples
+        if len(ie):  # the segment to the centre must meet the box too (the hidden set is convex)
+            near = _segment_meets(ee[ie, 0], centres[ia], lo[ib] - _SPAN_SLACK, hi[ib] + _SPAN_SLACK)
+            ie, ia, ib = ie[near], ia[near], ib[near]
         if not len(ie):
             continue
         e = ee[ie]  # (p, 1, 3)
@@ -291,6 +297,18 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         hit = ((tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)).all(axis=1)  # (p,) every corner
         out[s + ie[hit], ia[hit]] = True
     return out
+
+
+def _segment_meets(e: np.ndarray, c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """``(p,) bool``: the segment from ``e`` to ``c`` meets the box ``[lo, hi]`` (all ``(p, 3)``
+    float64 m), by the slab test; a zero direction component counts as a hit (conservative)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = 1.0 / (c - e)
+        t1, t2 = (lo - e) * inv, (hi - e) * inv
+    bad = np.isnan(t1) | np.isnan(t2)
+    tmin = np.where(bad, -np.inf, np.fmin(t1, t2)).max(axis=-1)
+    tmax = np.where(bad, np.inf, np.fmax(t1, t2)).min(axis=-1)
+    return (tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)
 
 
 def relevant_cells(eyes: np.ndarray, centres: np.ndarray, radii: np.ndarray, cells: np.ndarray,
