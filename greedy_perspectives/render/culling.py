@@ -186,8 +186,8 @@ def _pair_covers(actor_rects: np.ndarray, shown: np.ndarray, two: np.ndarray,
     p, q = a[:, 0], a[:, 1]
     lo, hi = np.minimum(p[:, :2], q[:, :2]), np.maximum(p[:, 2:], q[:, 2:])
     overlap = (p[:, 0] < q[:, 2]) & (q[:, 0] < p[:, 2]) & (p[:, 1] < q[:, 3]) & (q[:, 1] < p[:, 3])
-    area = lambda r: (r[..., 2] - r[..., 0]) * (r[..., 3] - r[..., 1])  # noqa: E731
-    merge = overlap | ((hi - lo).prod(axis=1) <= area(p) + area(q) + slack)
+    area_p, area_q = (p[:, 2:] - p[:, :2]).prod(axis=1), (q[:, 2:] - q[:, :2]).prod(axis=1)
+    merge = overlap | ((hi - lo).prod(axis=1) <= area_p + area_q + slack)
     box = np.concatenate([lo, hi - lo], axis=1).tolist()
     xywh = np.concatenate([a[..., :2], a[..., 2:] - a[..., :2]], axis=2).tolist()  # (p, 2, 4)
     return {int(k): [tuple(box[i])] if merge[i] else [tuple(xywh[i][0]), tuple(xywh[i][1])]
