@@ -33,7 +33,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .mdp import _axis_slices, _check_horizon, _push, _readonly
+from .mdp import _check_horizon, _push, _readonly
 from .scenario import MotionModel, World
 
 __all__ = ["LevelSpace", "LevelSolution", "build", "solve", "stationary_flags"]
@@ -239,37 +239,39 @@ def _backward(space: LevelSpace, reward: np.ndarray, bonus: np.ndarray) -> tuple
     state, so the maximum is taken in stages: over the turns (``turned[x, y, l, h] = max_j
     V[x, y, l, (h + dh_j) % K]``), then over the (move, level change) pairs of ``bonus + turned``
     at the target. The values are those of one maximum over all actions, bit for bit (adding the
-    same bonus keeps the maximum)."""
+    same bonus keeps the maximum). Step ``t`` is computed over the bounding box of the cells
+    reachable at ``t`` only, as :func:`greedy_perspectives.mdp.solve` does (the same values).
+    ``policy`` is 0 outside it."""
     reach = space.reachable
     T = reach.shape[0]
     n_m, n_c, n_t = len(space.moves), len(space.climbs), len(space.turns)
     shape = reach.shape[1:]  # (nx, ny, L, K)
+    nx, ny = shape[:2]
+    r = int(np.abs(space.moves).max()) if n_m else 0  # the longest move, cells
     pair_bonus = bonus.reshape(n_m, n_c, n_t)[:, :, 0].reshape((n_m * n_c,) + (1,) * 4)
     values = np.full(reach.shape, -np.inf, dtype=np.float64)
     policy = np.zeros((max(T - 1, 0),) + shape, dtype=np.int64)
     values[T - 1] = np.where(reach[T - 1], reward[T - 1], -np.inf)
-    q = np.empty((n_m, n_c) + shape, dtype=np.float64)  # (n_m, n_c, nx, ny, L, K)
-    flat = q.reshape((n_m * n_c,) + shape)  # a view, pairs in action order
+    padded = np.full((n_c, nx + 2 * r, ny + 2 * r) + shape[2:], -np.inf)  # climbed values, -inf off the map
     for t in range(T - 2, -1, -1):
+        xs, ys = np.nonzero(reach[t].any(axis=(2, 3)))
+        if not len(xs):
+            continue  # nothing reachable at t: values stay -inf
+        x0, x1, y0, y1 = int(xs.min()), int(xs.max()) + 1, int(ys.min()), int(ys.max()) + 1
         nxt = values[t + 1]
         turned = nxt if n_t == 1 else np.max([np.roll(nxt, -int(dh), axis=3) for dh in space.turns], axis=0)
+        q = np.empty((n_m, n_c, x1 - x0, y1 - y0) + shape[2:], dtype=np.float64)  # over the box only
         for c, dl in enumerate(space.climbs):
-            climbed = _shift_level(turned, int(dl), -np.inf, pull=True)  # [.., l, h] reads level l + dl
+            padded[c, r:r + nx, r:r + ny] = _shift_level(turned, int(dl), -np.inf, pull=True)  # reads level l + dl
             for m, (dx, dy) in enumerate(space.moves):
-                _pull_into(q[m, c], climbed, int(dx), int(dy))
+                q[m, c] = padded[c, r + x0 + int(dx):r + x1 + int(dx), r + y0 + int(dy):r + y1 + int(dy)]
+        flat = q.reshape((n_m * n_c,) + q.shape[2:])  # a view, pairs in action order
         flat += pair_bonus
         k = np.argmax(flat, axis=0)  # first maximum over (move, level change)
-        values[t] = np.where(reach[t], reward[t] + flat.max(axis=0), -np.inf)
-        policy[t] = k
+        box = (slice(x0, x1), slice(y0, y1))
+        values[t][box] = np.where(reach[t][box], reward[t][box] + flat.max(axis=0), -np.inf)
+        policy[t][box] = k
     return values, policy
-
-
-def _pull_into(out: np.ndarray, a: np.ndarray, dx: int, dy: int) -> None:
-    """``out[x, y] = a[x + dx, y + dy]``, ``-inf`` where that is off the map (a backward shift, in place)."""
-    out.fill(-np.inf)
-    sx, tx = _axis_slices(-dx, a.shape[0])
-    sy, ty = _axis_slices(-dy, a.shape[1])
-    out[tx, ty] = a[sx, sy]
 
 
 def _turn(space: LevelSpace, nxt: np.ndarray, target: np.ndarray, h: int) -> int:

@@ -184,6 +184,32 @@ def test_optimum_over_levels_equals_enumeration(rule, seed):
         assert abs(tr[t, 2] - tr[t - 1, 2]) <= 1
 
 
+def test_values_over_the_reachable_boxes_equal_a_plain_loop_over_the_whole_map_bit_for_bit():
+    # solve computes each step over the bounding box of the cells reachable then; from a corner
+    # the early steps' boxes are a small part of the map
+    rng = np.random.default_rng(7)
+    T = 4
+    world = make_world(horizon=T, heights=HEIGHTS)
+    motion = make_motion(headings=4)
+    space = mdp_levels.build(world, motion, ALTS, (0, 0, 0, 1), reserved=rng.random((T, 5, 5)) < 0.2)
+    assert not space.reachable[1].any(axis=(2, 3)).all()
+    reward = rng.integers(0, 3, space.reachable.shape).astype(float)  # many ties
+    sol = mdp_levels.solve(space, reward, 0.5)
+    bonus = np.where(mdp_levels.stationary_flags(space.actions), 0.5, 0.0)
+    nx, ny, L, K = space.reachable.shape[1:]
+    want = np.full(space.reachable.shape, -np.inf)
+    want[T - 1][space.reachable[T - 1]] = reward[T - 1][space.reachable[T - 1]]
+    for t in range(T - 2, -1, -1):
+        for x, y, lv, h in itertools.product(range(nx), range(ny), range(L), range(K)):
+            if space.reachable[t, x, y, lv, h]:
+                best = -np.inf
+                for b, (dx, dy, dl, dh) in zip(bonus, space.actions.tolist()):
+                    if 0 <= x + dx < nx and 0 <= y + dy < ny and 0 <= lv + dl < L:
+                        best = max(best, b + want[t + 1, x + dx, y + dy, lv + dl, (h + dh) % K])
+                want[t, x, y, lv, h] = reward[t, x, y, lv, h] + best
+    assert np.array_equal(sol.values, want)
+
+
 def test_altitude_is_chosen_where_it_pays():
     # reward only at 7 m over the 6 m cell, two steps away; from 3 m the robot must climb twice
     T = 3
