@@ -88,6 +88,7 @@ class _Window:
         self.K = sc.motion.headings
         self.seconds = {"build": 0.0, "solve": 0.0}
         self.states = np.zeros(sc.n_robots, dtype=np.int64)  # states explored per robot
+        self._asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # robot -> (state index, densities), by ask()
 
     def ask(self, current: np.ndarray) -> None:
         """Ask the oracle once per camera for the window states of all its robots (each robot's
@@ -100,7 +101,6 @@ class _Window:
         groups: dict[object, list[int]] = {}
         for i, robot in enumerate(self.sc.robots):
             groups.setdefault(robot.camera, []).append(i)
-        self._asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         for robots in groups.values():
             t0 = time.perf_counter()
             parts = [mdp.build(self.sc.world, self.sc.motion, (int(current[i, 0]), int(current[i, 1]),
