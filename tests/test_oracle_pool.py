@@ -139,6 +139,23 @@ def test_the_helper_starts_with_the_oracle_and_one_still_starting_is_not_waited_
     assert not pool.alive and proc.returncode is not None
 
 
+def test_a_helper_whose_oracle_closed_while_it_started_ends_without_a_traceback(split):
+    # the oracle side of the pipe is gone before the helper says it is ready (a short plan): the
+    # helper's loop, run here, must end quietly (it printed a BrokenPipeError traceback)
+    import socket
+    from multiprocessing.connection import Connection
+
+    from greedy_perspectives.geometry import SceneGeometry
+    from greedy_perspectives.oracle.pool import _serve
+
+    mine, theirs = socket.socketpair()
+    oracle_side, helper_side = Connection(mine.detach()), Connection(theirs.detach())
+    oracle_side.send((SceneGeometry.from_scenario(split), None, "readback"))
+    oracle_side.close()
+    _serve(helper_side)  # raised BrokenPipeError before
+    helper_side.close()
+
+
 def test_predicted_actor_poses_render_in_both_processes_equal_to_one(split):
     nx, ny = split.world.shape
     g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(split.motion.headings), (4, 5), indexing="ij"),

@@ -149,8 +149,18 @@ def render_job(renderer: Renderer, camera: Camera, job: Job, inside: str) -> np.
 def _serve(conn: Connection) -> None:
     """The helper's loop: ``(geometry, backend, reduction)`` first; then each
     ``(job_id, camera, (poses, t, placed), inside)`` is answered with ``("ok", job_id, counts)`` or
-    ``("error", job_id, text)``; ``None`` or a closed pipe ends it. It says ``("ready", backend)``
-    once its renderer exists."""
+    ``("error", job_id, text)``; ``None`` or a closed pipe ends it, quietly, also when the pipe
+    closes while it says something (an oracle closed while its helper was starting: before, the
+    helper printed a ``BrokenPipeError`` traceback on saying it was ready). It says
+    ``("ready", backend)`` once its renderer exists."""
+    try:
+        _answer(conn)
+    except (BrokenPipeError, ConnectionResetError, EOFError):
+        return  # this process's oracle is gone: nobody to answer
+
+
+def _answer(conn: Connection) -> None:
+    """:func:`_serve`'s loop; a closed pipe raises out of it."""
     from ..render.renderer import Renderer
 
     try:
