@@ -181,15 +181,24 @@ def build(world: World, motion: MotionModel, start: tuple[int, int, int], horizo
 
     reachable = np.zeros((T, nx, ny, K), dtype=bool)  # (T, nx, ny, K) bool
     reachable[0, sx, sy, sh] = True
+    # Turns first, then moves, each as slices (views) of padded copies, not shifted copies:
+    # turned[..., h] = OR over dh of reachable[t][..., (h - dh) % K], headings repeated in `twice`;
+    # reachable[t + 1][x, y] = OR over (dx, dy) of turned[x - dx, y - dy], False off the map.
+    r = int(np.abs(moves).max()) if len(moves) else 0  # the longest move, cells
+    offsets = [(-int(dh)) % K for dh in turns]
+    twice = np.zeros((nx, ny, 2 * K), dtype=bool)  # (nx, ny, 2K) bool
+    padded = np.zeros((nx + 2 * r, ny + 2 * r, K), dtype=bool)  # (nx+2r, ny+2r, K) bool: turned
+    turned = padded[r:r + nx, r:r + ny]
     for t in range(T - 1):
-        # Turns first: the heading component of every action is a roll along the last axis.
-        turned = np.zeros((nx, ny, K), dtype=bool)  # (nx, ny, K) bool
-        for dh in turns:
-            turned |= np.roll(reachable[t], int(dh), axis=2)  # out[..., (h + dh) % K] = in[..., h]
-        nxt = np.zeros((nx, ny, K), dtype=bool)
+        twice[..., :K] = reachable[t]
+        twice[..., K:] = reachable[t]
+        turned[...] = twice[..., offsets[0]:offsets[0] + K] if offsets else False
+        for o in offsets[1:]:
+            turned |= twice[..., o:o + K]
+        nxt = reachable[t + 1]
         for dx, dy in moves:
-            nxt |= _push(turned, int(dx), int(dy), False)
-        reachable[t + 1] = nxt & free[t + 1][:, :, None]
+            nxt |= padded[r - int(dx):r - int(dx) + nx, r - int(dy):r - int(dy) + ny]
+        nxt &= free[t + 1][:, :, None]
 
     return StateSpace(
         start=(sx, sy, sh),
