@@ -275,7 +275,10 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         gap = np.maximum(np.maximum(full_lo - ee, ee - full_hi), 0.0)  # (m, B, 3)
         far_enough = np.linalg.norm(gap, axis=-1) >= min_distance  # (m, B)
         e4 = ee[:, :, None, :]  # (m, 1, 1, 3)
-        meets = ((lo <= np.maximum(e4, c_lo) + _SPAN_SLACK) & (hi >= np.minimum(e4, c_hi) - _SPAN_SLACK)).all(axis=-1)
+        meets = np.ones((len(ee), a, len(lo)), dtype=bool)  # (m, A, B): per axis, not a reduction
+        for k in range(3):
+            meets &= lo[:, k] <= np.maximum(e4[..., k], c_lo[..., k]) + _SPAN_SLACK
+            meets &= hi[:, k] >= np.minimum(e4[..., k], c_hi[..., k]) - _SPAN_SLACK
         ie, ia, ib = np.nonzero(meets & far_enough[:, None, :])  # (p,) each: candidate triples
         if len(ie):  # the segment to the centre must meet the box too (the hidden set is convex)
             near = _segment_meets(ee[ie, 0], centres[ia], lo[ib] - _SPAN_SLACK, hi[ib] + _SPAN_SLACK)
@@ -292,8 +295,8 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         tmax = np.fmax(t1, t2)
         # a zero direction component with the eye on a slab plane gives nan: count it as a miss
         bad = np.isnan(t1) | np.isnan(t2)
-        tmin = np.where(bad, np.inf, tmin).max(axis=-1)
-        tmax = np.where(bad, -np.inf, tmax).min(axis=-1)
+        tmin = _max3(np.where(bad, np.inf, tmin))
+        tmax = _min3(np.where(bad, -np.inf, tmax))
         hit = ((tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)).all(axis=1)  # (p,) every corner
         out[s + ie[hit], ia[hit]] = True
     return out
@@ -306,9 +309,19 @@ def _segment_meets(e: np.ndarray, c: np.ndarray, lo: np.ndarray, hi: np.ndarray)
         inv = 1.0 / (c - e)
         t1, t2 = (lo - e) * inv, (hi - e) * inv
     bad = np.isnan(t1) | np.isnan(t2)
-    tmin = np.where(bad, -np.inf, np.fmin(t1, t2)).max(axis=-1)
-    tmax = np.where(bad, np.inf, np.fmax(t1, t2)).min(axis=-1)
+    tmin = _max3(np.where(bad, -np.inf, np.fmin(t1, t2)))
+    tmax = _min3(np.where(bad, np.inf, np.fmax(t1, t2)))
     return (tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)
+
+
+def _max3(a: np.ndarray) -> np.ndarray:
+    """``a.max(axis=-1)`` of a last axis of 3 without NaNs, as two elementwise maxima (faster)."""
+    return np.maximum(np.maximum(a[..., 0], a[..., 1]), a[..., 2])
+
+
+def _min3(a: np.ndarray) -> np.ndarray:
+    """``a.min(axis=-1)`` of a last axis of 3 without NaNs, as two elementwise minima."""
+    return np.minimum(np.minimum(a[..., 0], a[..., 1]), a[..., 2])
 
 
 def relevant_cells(eyes: np.ndarray, centres: np.ndarray, radii: np.ndarray, cells: np.ndarray,
@@ -320,12 +333,19 @@ def relevant_cells(eyes: np.ndarray, centres: np.ndarray, radii: np.ndarray, cel
     from the eye to the actor's centre. Cells whose centre is farther than that radius plus their
     half-diagonal from every such segment are dropped; the cell holding the eye is always kept.
     """
-    e = eyes[:, None, None, :2]  # (n, 1, 1, 2)
-    c = centres[None, :, None, :]  # (1, A, 1, 2)
-    m = (cells[None, None, :, :2].astype(np.float64) + 0.5) * grid_size  # (1, 1, C, 2)
-    seg = c - e
-    length2 = np.maximum((seg * seg).sum(-1, keepdims=True), 1e-12)
-    lam = np.clip(((m - e) * seg).sum(-1, keepdims=True) / length2, 0.0, 1.0)
-    dist = np.linalg.norm(m - (e + lam * seg), axis=-1)  # (n, A, C)
-    reach = radii[None, :, None] + grid_size * math.sqrt(0.5) + 1e-6
-    return (dist <= reach).any(axis=1)
+    # x and y as separate arrays: numpy reduces a last axis of length 2 far slower than it adds
+    # two arrays, and x * x + y * y is the same sum in the same order
+    ex, ey = eyes[:, 0, None, None], eyes[:, 1, None, None]  # (n, 1, 1)
+    cx, cy = centres[None, :, 0, None], centres[None, :, 1, None]  # (1, A, 1)
+    m = (cells[:, :2].astype(np.float64) + 0.5) * grid_size  # (C, 2) cell centres
+    mx, my = m[None, None, :, 0], m[None, None, :, 1]  # (1, 1, C)
+    sx, sy = cx - ex, cy - ey  # (n, A, 1): the segment
+    length2 = np.maximum(sx * sx + sy * sy, 1e-12)
+    lam = np.clip(((mx - ex) * sx + (my - ey) * sy) / length2, 0.0, 1.0)  # (n, A, C)
+    dx, dy = mx - (ex + lam * sx), my - (ey + lam * sy)
+    dist = np.sqrt(dx * dx + dy * dy)  # (n, A, C)
+    reach = radii + grid_size * math.sqrt(0.5) + 1e-6  # (A,)
+    out = dist[:, 0] <= reach[0]
+    for a in range(1, len(reach)):
+        out |= dist[:, a] <= reach[a]
+    return out
