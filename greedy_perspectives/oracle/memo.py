@@ -100,4 +100,3 @@ def by_group(groups: list[Group], n: int, answer: Callable[[float | None, slice 
 def memo_values(table: _StateTable, states: np.ndarray) -> np.ndarray:
     """``(n, F) float32`` of ``table`` at states ``(n, 4)`` ``x, y, heading, t`` (all known)."""
     return table.values[states[:, 3], states[:, 0], states[:, 1], states[:, 2]]
-
