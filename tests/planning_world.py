@@ -87,10 +87,11 @@ def tiny(tmp_path, make_renderer):
         yield sc, oracle
 
 
-def corridor_scenario(tmp_path, starts, horizon=3, eps=0.0):
+def corridor_scenario(tmp_path, starts, horizon=3, eps=0.0, distinct_cameras=False):
     """A 6 x 3 map whose middle row ``y = 1`` is the only free one (a corridor, cells ``x = 0..5``);
     robots start at ``(x, 1)`` for ``x`` in ``starts``, heading 0; one actor (never rendered: pair
-    it with :class:`TableOracle`)."""
+    it with :class:`TableOracle`). ``distinct_cameras``: robot ``i``'s camera tilt is
+    ``1.2 + 0.01 i``, so that planners that ask once per camera ask :class:`TableOracle` per robot."""
     hm = np.full((6, 3), 6.0)
     hm[:, 1] = 0.0
     np.save(tmp_path / "map.npy", hm)
@@ -98,8 +99,8 @@ def corridor_scenario(tmp_path, starts, horizon=3, eps=0.0):
         "name": "corridor-test",
         "world": {"height_map": "map.npy", "grid_size": 1, "flight_altitude": 5, "time_step": 0.3, "horizon": horizon},
         "motion": {"headings": 8, "max_translation": 1.5, "max_heading_change": 0.7854},
-        "robots": [{"name": f"r{i}", "camera": dict(CAM, tilt=1.2), "start": [x + 0.5, 1.5, 5, 0.0]}
-                   for i, x in enumerate(starts)],
+        "robots": [{"name": f"r{i}", "camera": dict(CAM, tilt=1.2 + 0.01 * i * distinct_cameras),
+                    "start": [x + 0.5, 1.5, 5, 0.0]} for i, x in enumerate(starts)],
         "actors": [{"name": "a", "shape": {"type": "box", "width": 1, "length": 1, "height": 2.5},
                     "trajectory": [[3.5, 1.5, 0.0]] * horizon}],
         "planner": {"stationary_reward": eps, "inter_robot_constraints": True, "round_robin_iterations": 3},

@@ -18,7 +18,7 @@ from greedy_perspectives.planners import plan
 from greedy_perspectives.planners.predictors import make_predictor
 from greedy_perspectives.planners.receding import plan_receding
 
-from .planning_world import tiny_oracle, tiny_scenario
+from .planning_world import TableOracle, corridor_scenario, tiny_oracle, tiny_scenario
 
 
 def _same_plan(a, b) -> bool:
@@ -30,7 +30,7 @@ def test_scripted_full_window_equals_the_offline_sequential_plan_on_split(split,
     with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
         offline = plan("sequential", split, o, 2)
         rec = plan("receding", split, o, 2, window=split.horizon, predictor="scripted")
-        assert _same_plan(offline, rec)
+        assert _same_plan(offline, rec) and rec.info["protected_starts"] == []
         assert rec.planner == "receding" and len(rec.measured["replans"]) == split.horizon - 1
         # the scripted future is the stored steps: asked from their dense memo, no posed table (the
         # few misses are the cells other robots hold, which a window asks and the offline plan never
@@ -38,6 +38,53 @@ def test_scripted_full_window_equals_the_offline_sequential_plan_on_split(split,
         assert not o._posed and rec.cache["misses"] < 0.01 * rec.cache["hits"]
         short = plan_receding(split, o, 2, window=3, predictor="scripted")
         assert collisions(short, split) == (0, 0, 0)
+
+
+@pytest.mark.parametrize("compat", ["paper", "authors-start-cells"])
+def test_scripted_full_window_keeps_the_offline_start_cell_rule(split, split_renderer, compat):
+    # on start 3 the paper's rule (no start cell forbidden) and the authors' (every other robot's
+    # start cell forbidden) give different offline plans; the receding planner follows each
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        offline = plan("sequential", split, o, 3, compat=compat)
+        assert _same_plan(offline, plan("receding", split, o, 3, window=split.horizon - 1, predictor="scripted",
+                                        compat=compat))
+        other = plan("sequential", split, o, 3, compat="authors-start-cells" if compat == "paper" else "paper")
+        assert not _same_plan(offline, other)
+
+
+class _PosedTableOracle(TableOracle):
+    """:class:`TableOracle` that also takes the receding planner's ``actors=`` (ignored: its
+    tables are per step)."""
+
+    def densities(self, robot, states, inside="blind", actors=None):
+        return super().densities(robot, states, inside)
+
+
+def _corridor(tmp_path, starts, tables, compat="paper"):
+    sc = corridor_scenario(tmp_path, starts, distinct_cameras=True)  # the planner asks once per camera
+    res = plan_receding(sc, _PosedTableOracle(tables), 0, window=2, replan_every=1, predictor="scripted",
+                        compat=compat)
+    return [r.states[:, 0].tolist() for r in res.robots], res, sc
+
+
+def _target(cell, T=3):
+    tb = np.zeros((T, 6, 3))
+    tb[:, cell, 1] = 1e4
+    return tb
+
+
+def test_receding_start_cell_rule_on_the_corridor(tmp_path):
+    # robot 0 (x = 1) is drawn to x = 3, robot 1 (x = 0) to x = 1: the paper's rule lets robot 1 in
+    # once robot 0 left, the authors' keeps robot 0's start cell free (as the offline planner)
+    xs, res, _ = _corridor(tmp_path, (1, 0), [_target(3), _target(1)])
+    assert xs == [[1, 2, 3], [0, 1, 1]] and res.info["protected_starts"] == []
+    xs, res, _ = _corridor(tmp_path, (1, 0), [_target(3), _target(1)], "authors-start-cells")
+    assert xs == [[1, 2, 3], [0, 0, 0]] and res.info["protected_starts"] == [0, 1]
+    # robot 2 at the dead end x = 0 would be boxed in by robots 0 and 1 drawn to x = 0 and 1: its
+    # start cell is protected and the window planned again
+    xs, res, sc = _corridor(tmp_path, (1, 2, 0), [_target(0), _target(1), np.zeros((3, 6, 3))])
+    assert xs == [[1, 1, 1], [2, 2, 2], [0, 0, 0]] and res.info["protected_starts"] == [2]
+    assert res.info["fallbacks"] == 0 and collisions(res, sc) == (0, 0, 0)
 
 
 @pytest.mark.parametrize("replan_every", [1, 2])

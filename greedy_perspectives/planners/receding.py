@@ -17,16 +17,20 @@ is the same for every window plan, so it is not asked (zero; the plan is the sam
 The robots execute the first ``min(K, L-1)`` steps; repeat until the horizon. The executed
 trajectories are then scored on the **true** trajectories.
 
-Constraints in a window (as the offline planner's, so that the ``scripted`` predictor with
-``W >= T - 1`` gives exactly the offline sequential plan): robot ``i`` may not enter a cell that a
-robot planned before it in the window holds at that step, nor the start cell of any other robot
-(of the run's start configuration) at any step. If that leaves some robot without a feasible
-window plan, the window is planned again with the other robots' *current* cells in place of
-their start cells, which is always feasible (every robot can hold its cell) and recorded as a
-``fallback`` in its replan entry.
+Constraints in a window are the offline planner's (:mod:`.sequential`), so that the ``scripted``
+predictor with ``W >= T - 1`` gives exactly the offline sequential plan for every ``K``: robot
+``i`` may not enter a cell that a robot planned before it in the window holds at that step, nor
+the start cell (of the run's start configuration) of a *protected* robot at any step. Paper mode
+protects no robot at first; compat ``start_cells`` (``authors-start-cells``, in ``authors-code``)
+protects every robot. A robot with no feasible window plan gets its start cell protected and the
+window pass restarts from the first robot in the order, as offline; a protected robot stays
+protected for the rest of the run (so a later window's plan of a full-horizon scripted run is the
+tail of the first). If a robot that is already protected is stuck (it has left its start cell),
+the window is planned again with every other robot's *current* cell held at every step, which is
+always feasible (every robot can hold its cell), recorded as a ``fallback`` in its replan entry.
 
 ``info`` of the result: ``window``, ``replan_every``, ``predictor``, ``noise``, ``seed``,
-``order``, ``constraints``, ``fallbacks``; ``measured`` (top-level keys of ``plan --json``):
+``order``, ``constraints``, ``protected_starts`` (sorted), ``fallbacks``; ``measured`` (top-level keys of ``plan --json``):
 ``replans`` (per replan: ``step``, ``seconds`` (wall, predicting and planning), ``states``
 (explored), ``rendered`` (= ``misses``), ``hits``, ``misses``, ``render``, ``build``, ``solve``
 seconds, ``fallback``) and ``replan_seconds`` ``{p50, p95, max}``.
@@ -133,14 +137,16 @@ class _Window:
             raise RuntimeError(f"robot {robot}: a window state was not asked")
         return dens[rows]
 
-    def plan(self, current: np.ndarray, held: np.ndarray, order: Sequence[int]) -> dict[int, np.ndarray]:
-        """Window trajectories ``(L, 3)`` per robot from ``current (N, 3)``; ``held (N, 2)``: the
-        cell each robot reserves for the others at every step. ``ValueError`` if infeasible."""
+    def plan(self, current: np.ndarray, held: dict[int, tuple[int, int]],
+             order: Sequence[int]) -> dict[int, np.ndarray]:
+        """Window trajectories ``(L, 3)`` per robot from ``current (N, 3)``; ``held``: robot -> the
+        cell ``(x, y)`` it reserves for the others at every step. :class:`_Stuck` names the first
+        robot (in ``order``) left without a feasible window plan."""
         coverage = np.zeros((self.L, self.oracle.n_faces))
         trajs: dict[int, np.ndarray] = {}
         for i in order:
             reserved = np.zeros((self.L, self.nx, self.ny), dtype=bool)
-            for j, (x, y) in enumerate(held):
+            for j, (x, y) in held.items():
                 if j != i:
                     reserved[:, x, y] = True
             for tr in trajs.values():
@@ -149,6 +155,8 @@ class _Window:
             start = (int(current[i, 0]), int(current[i, 1]), int(current[i, 2]))
             space = mdp.build(self.sc.world, self.sc.motion, start, horizon=self.L, reserved=reserved)
             self.seconds["build"] += time.perf_counter() - t0
+            if not space.reachable[-1].any():  # no collision-free window plan
+                raise _Stuck(i)
             states = space.all_states()
             self.states[i] += len(states)
             dens = self.densities(i, states)
@@ -164,6 +172,30 @@ class _Window:
             coverage += dens[index[np.arange(self.L), tr[:, 0], tr[:, 1], tr[:, 2]]]
             trajs[i] = tr
         return trajs
+
+
+class _Stuck(Exception):
+    """Robot ``robot`` has no feasible window plan given the robots planned before it."""
+
+    def __init__(self, robot: int):
+        super().__init__(robot)
+        self.robot = robot
+
+
+def _plan_window(win: _Window, current: np.ndarray, starts: np.ndarray, protected: set[int],
+                 order: Sequence[int]) -> tuple[dict[int, np.ndarray], bool]:
+    """The window's trajectories under the start-cell rule of the module doc (adds to
+    ``protected``) and whether it fell back to holding every robot's current cell."""
+    while True:
+        held = {j: (int(starts[j, 0]), int(starts[j, 1])) for j in protected}
+        try:
+            return win.plan(current, held, order), False
+        except _Stuck as stuck:
+            if stuck.robot not in protected:
+                protected.add(stuck.robot)
+                continue
+        held = {j: (int(current[j, 0]), int(current[j, 1])) for j in range(len(current))}
+        return win.plan(current, held, order), True
 
 
 def _percentiles(seconds: list[float]) -> dict[str, float]:
@@ -206,6 +238,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
     replans: list[dict[str, Any]] = []
     totals = {"build": 0.0, "solve": 0.0}
     explored = np.zeros(N, dtype=np.int64)
+    protected: set[int] = set(range(N)) if flags.start_cells else set()  # start cells kept free
     k = 0
     while k < T - 1:
         t0 = time.perf_counter()
@@ -216,12 +249,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
             raise ValueError(f"the predictor returned shape {pred.shape}, expected {(steps, sc.n_actors, 3)}")
         win = _Window(sc, oracle, k, pred, eps, rule)
         win.ask(executed[k])
-        fallback = False
-        try:
-            trajs = win.plan(executed[k], starts[:, :2], order)
-        except ValueError:  # no feasible window plan under the start-cell rule: hold current cells
-            fallback = True
-            trajs = win.plan(executed[k], executed[k, :, :2], order)
+        trajs, fallback = _plan_window(win, executed[k], starts, protected, order)
         run = min(replan_every, steps)
         for i in range(N):
             executed[k + 1:k + 1 + run, i] = trajs[i][1:1 + run]
@@ -238,7 +266,7 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
         "window": int(window), "replan_every": int(replan_every),
         "predictor": predictor if isinstance(predictor, str) else getattr(predictor, "__name__", "custom"),
         "noise": float(noise), "seed": int(seed), "order": order, "constraints": True,
-        "fallbacks": sum(r["fallback"] for r in replans)},
+        "protected_starts": sorted(protected), "fallbacks": sum(r["fallback"] for r in replans)},
         {"replans": replans, "replan_seconds": _percentiles([r["seconds"] for r in replans])})
 
 
