@@ -30,10 +30,10 @@ the window is planned again with every other robot's *current* cell held at ever
 always feasible (every robot can hold its cell), recorded as a ``fallback`` in its replan entry.
 
 ``info`` of the result: ``window``, ``replan_every``, ``predictor``, ``noise``, ``seed``,
-``order``, ``constraints``, ``protected_starts`` (sorted), ``fallbacks``; ``measured`` (top-level keys of ``plan --json``):
-``replans`` (per replan: ``step``, ``seconds`` (wall, predicting and planning), ``states``
-(explored), ``rendered`` (= ``misses``), ``hits``, ``misses``, ``render``, ``build``, ``solve``
-seconds, ``fallback``) and ``replan_seconds`` ``{p50, p95, max}``.
+``order``, ``constraints``, ``protected_starts`` (sorted), ``fallbacks``; ``measured`` (top-level
+keys of ``plan --json``): ``replans`` (per replan: ``step``, ``seconds`` (wall, predicting and
+planning), ``states`` (explored), ``rendered`` (= ``misses``), ``hits``, ``misses``, ``render``,
+``build``, ``solve`` seconds, ``fallback``) and ``replan_seconds`` ``{p50, p95, max}``.
 Tie-breaks: those of :func:`greedy_perspectives.mdp.solve`; the noise of ``noisy`` is seeded.
 """
 
