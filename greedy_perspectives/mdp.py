@@ -51,7 +51,7 @@ import numpy as np
 
 from .scenario import MotionModel, World
 
-__all__ = ["StateSpace", "Solution", "build", "solve", "STATIONARY_RULES"]
+__all__ = ["StateSpace", "Solution", "build", "reachable_union", "solve", "STATIONARY_RULES"]
 
 #: Names of the stationary rules accepted by :func:`solve`.
 STATIONARY_RULES = ("paper", "authors")
@@ -176,11 +176,50 @@ def build(world: World, motion: MotionModel, start: tuple[int, int, int], horizo
     sx, sy, sh = _check_start(world, blocked, K, start)
     free = _free_cells(blocked, T, (sx, sy), reserved)
 
-    moves = np.asarray(motion.translations(world.grid_size), dtype=np.int64).reshape(-1, 2)  # (n_moves, 2)
-    turns = np.asarray(motion.heading_changes(), dtype=np.int64).reshape(-1)  # (n_turns,)
-
+    moves, turns = _actions(world, motion)
     reachable = np.zeros((T, nx, ny, K), dtype=bool)  # (T, nx, ny, K) bool
     reachable[0, sx, sy, sh] = True
+    _spread(reachable, free, moves, turns)
+
+    return StateSpace(
+        start=(sx, sy, sh),
+        reachable=_readonly(reachable),
+        free=_readonly(free),
+        moves=_readonly(moves),
+        turns=_readonly(turns),
+        headings=K,
+    )
+
+
+def reachable_union(world: World, motion: MotionModel, starts: np.ndarray, horizon: int) -> np.ndarray:
+    """``(T, nx, ny, K) bool``: the states reachable from any of ``starts`` (``(n, 3)`` int
+    ``x, y, heading``, each checked as :func:`build` checks its start) with no cell reserved; the
+    union of the ``reachable`` arrays of :func:`build` from each start, in one pass."""
+    blocked = np.asarray(world.blocked, dtype=bool)  # (nx, ny) bool
+    nx, ny = blocked.shape
+    K = int(motion.headings)
+    T = _check_horizon(horizon)
+    reachable = np.zeros((T, nx, ny, K), dtype=bool)
+    for start in np.asarray(starts).reshape(-1, 3):
+        sx, sy, sh = _check_start(world, blocked, K, tuple(start))
+        reachable[0, sx, sy, sh] = True
+    moves, turns = _actions(world, motion)
+    _spread(reachable, np.broadcast_to(~blocked, (T, nx, ny)), moves, turns)
+    return reachable
+
+
+def _actions(world: World, motion: MotionModel) -> tuple[np.ndarray, np.ndarray]:
+    """``(moves (n_moves, 2) int64 cells, turns (n_turns,) int64 heading steps)`` of the motion model."""
+    moves = np.asarray(motion.translations(world.grid_size), dtype=np.int64).reshape(-1, 2)
+    turns = np.asarray(motion.heading_changes(), dtype=np.int64).reshape(-1)
+    return moves, turns
+
+
+def _spread(reachable: np.ndarray, free: np.ndarray, moves: np.ndarray, turns: np.ndarray) -> None:
+    """Fill ``reachable (T, nx, ny, K) bool`` layer by layer from its layer 0 (in place): a state
+    at ``t + 1`` is reachable when some action leads to it from a reachable state at ``t`` and its
+    cell is ``free[t + 1]`` (``free (T, nx, ny) bool``)."""
+    T, nx, ny, K = reachable.shape
     # Turns first, then moves, each as slices (views) of padded copies, not shifted copies:
     # turned[..., h] = OR over dh of reachable[t][..., (h - dh) % K], headings repeated in `twice`;
     # reachable[t + 1][x, y] = OR over (dx, dy) of turned[x - dx, y - dy], False off the map.
@@ -199,15 +238,6 @@ def build(world: World, motion: MotionModel, start: tuple[int, int, int], horizo
         for dx, dy in moves:
             nxt |= padded[r - int(dx):r - int(dx) + nx, r - int(dy):r - int(dy) + ny]
         nxt &= free[t + 1][:, :, None]
-
-    return StateSpace(
-        start=(sx, sy, sh),
-        reachable=_readonly(reachable),
-        free=_readonly(free),
-        moves=_readonly(moves),
-        turns=_readonly(turns),
-        headings=K,
-    )
 
 
 def _check_horizon(T: object) -> int:

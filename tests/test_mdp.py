@@ -135,6 +135,22 @@ def test_reachable_set_equals_brute_force_bfs(headings, with_reserved, seed):
     assert space.n_states == sum(len(layer) for layer in layers)
 
 
+@pytest.mark.parametrize("headings", [4, 8])
+def test_reachable_union_is_the_union_of_the_brute_force_sets_of_each_start(headings):
+    T = 5
+    world = make_world(horizon=T, blocked=BLOCKED_6x6)
+    motion = make_motion(headings)
+    starts = np.array([(1, 1, 0), (4, 4, headings - 1), (1, 1, 2)])  # two on the same cell
+    union = mdp.reachable_union(world, motion, starts, T)
+    layers = [bfs_layers(world, motion, tuple(int(v) for v in st), T, None) for st in starts]
+    for t in range(T):
+        assert {tuple(s) for s in np.argwhere(union[t]).tolist()} == set().union(*(la[t] for la in layers))
+    one = mdp.reachable_union(world, motion, starts[1:2], T)
+    assert np.array_equal(one, mdp.build(world, motion, (4, 4, headings - 1), T).reachable)
+    with pytest.raises(ValueError, match="blocked"):
+        mdp.reachable_union(world, motion, np.array([(1, 1, 0), (2, 2, 0)]), T)
+
+
 def test_states_off_map_blocked_or_reserved_never_reachable():
     T = 6
     world = make_world(horizon=T, blocked=BLOCKED_6x6)

@@ -95,23 +95,22 @@ class _Window:
         self._asked: dict[int, tuple[np.ndarray, np.ndarray]] = {}  # robot -> (state index, densities), by ask()
 
     def ask(self, current: np.ndarray) -> None:
-        """Ask the oracle once per camera for the window states of all its robots (each robot's
-        reachable states from ``current (N, 3)`` with no cell held by another robot: a superset
-        of what any of its window plans explores), so that a replan is one or two large queries,
-        which the oracle shares between its render processes, and not one small query per
-        robot. Local step 0 is not asked (zero): it holds only each robot's current state, whose
-        reward (and marginal gain) is the same for every window plan, so no decision depends on
-        it; the executed states are scored on the true actors afterwards (:func:`_score`)."""
+        """Ask the oracle once per camera for the window states of all its robots (the union of
+        their reachable states from ``current (N, 3)`` with no cell held by another robot, one
+        :func:`~greedy_perspectives.mdp.reachable_union`: a superset of what any of their window
+        plans explores), so that a replan is one or two large queries, which the oracle shares
+        between its render processes, and not one small query per robot. Local step 0 is not
+        asked (zero): it holds only each robot's current state, whose reward (and marginal gain)
+        is the same for every window plan, so no decision depends on it; the executed states are
+        scored on the true actors afterwards (:func:`_score`)."""
         groups: dict[object, list[int]] = {}
         for i, robot in enumerate(self.sc.robots):
             groups.setdefault(robot.camera, []).append(i)
         for robots in groups.values():
             t0 = time.perf_counter()
-            parts = [mdp.build(self.sc.world, self.sc.motion, (int(current[i, 0]), int(current[i, 1]),
-                                                                int(current[i, 2])), horizon=self.L).all_states()
-                     for i in robots]
+            union = mdp.reachable_union(self.sc.world, self.sc.motion, current[robots], self.L)  # (L, nx, ny, K)
             self.seconds["build"] += time.perf_counter() - t0
-            flat = np.unique(np.concatenate([self._flat(st) for st in parts]))
+            flat = np.flatnonzero(union)  # C order of (L, nx, ny, K): by local step, then x, y, h
             states = np.stack(np.unravel_index(flat, (self.L, self.nx, self.ny, self.K)), axis=1)[:, [1, 2, 3, 0]]
             dens = np.zeros((len(states), self.oracle.n_faces), dtype=np.float32)
             rows = states[:, 3] > 0
