@@ -36,7 +36,7 @@ bench: $(STAMP) ## Benchmarks as ratios measured in one run; writes bench.json
 	$(BIN)/greedy-perspectives bench all -o bench.json
 
 demo: $(STAMP) ## Split, start configuration 0: 12 runs (both modes, round robin, the authors'-code deviations), a mini report and figures (results/demo)
-	$(BIN)/greedy-perspectives reproduce --only split --starts 0 --no-scaling --no-limits --no-exact --out results/demo
+	$(BIN)/greedy-perspectives reproduce --only split --starts 0 --no-scaling --no-limits --no-exact --no-receding --out results/demo
 
 reproduce: $(STAMP) ## The paper's experiments: results/REPORT.md, tables/, figures/ (resumable)
 	$(BIN)/greedy-perspectives reproduce --out results

@@ -1,6 +1,6 @@
 #!/bin/sh
 # `make docker-smoke`: build the image from the staged context (dist/docker) and check it end to
-# end: `doctor`, then the demo (`reproduce --only split --starts 0 --no-scaling --no-limits --no-exact`) writing to the
+# end: `doctor`, then the demo (`reproduce --only split --starts 0 --no-scaling --no-limits --no-exact --no-receding`) writing to the
 # /results volume, read back here from a host folder. docs/docker.md explains each choice.
 #
 #   docker/smoke.sh CONTEXT IMAGE OUT [EXTRAS]
@@ -53,7 +53,7 @@ run() {  # run the image's command with ARGS, /results = $out, as the calling us
 
 run doctor --seconds 0.5
 t2=$(date +%s)
-run reproduce --only split --starts 0 --no-scaling --no-limits --no-exact --out /results/demo
+run reproduce --only split --starts 0 --no-scaling --no-limits --no-exact --no-receding --out /results/demo
 t3=$(date +%s)
 test -s "$out/demo/REPORT.md" && test -s "$out/demo/summary.csv" && test -s "$out/demo/figures/scenarios.png"
 runs=$(ls "$out/demo/runs"/*.json | wc -l)

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
 from greedy_perspectives import scenario as S
 from greedy_perspectives.geometry import SceneGeometry
@@ -16,7 +17,9 @@ from greedy_perspectives.planners.sequential import stationary_flags
 CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.05}
 
 
-def tiny_scenario(tmp_path, n_robots=2, horizon=3, starts=((0, 0, 0), (5, 0, 2)), eps=30.0):
+def tiny_scenario(tmp_path, n_robots=2, horizon=3, starts=((0, 0, 0), (5, 0, 2)), eps=30.0, write=False):
+    """The tiny real scenario (module doc) in ``tmp_path``; ``write``: its ``scenario.yaml`` too, for
+    code that loads a scenario by path."""
     hm = np.zeros((6, 6))
     hm[2, 4] = 6.0  # blocks the flight altitude
     hm[4, 2] = 3.0  # occludes only
@@ -34,6 +37,8 @@ def tiny_scenario(tmp_path, n_robots=2, horizon=3, starts=((0, 0, 0), (5, 0, 2))
         "formation": {"robots_per_actor": 2, "radius": 2.5, "height": 5, "orientations": 8,
                       "camera": dict(CAM, tilt=1.4)},
     }
+    if write:
+        (tmp_path / "scenario.yaml").write_text(yaml.safe_dump(data))
     return S.from_dict(data, tmp_path / "scenario.yaml")
 
 

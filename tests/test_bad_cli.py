@@ -157,6 +157,10 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      usage("'--read-timeout'", "0 is not in the range x>=1.")),
     ("serve --read-timeout fraction", ["serve", "split", "--read-timeout", "1.5"], 2,
      usage("'--read-timeout'", "'1.5' is not a valid integer range.")),
+    ("study receding unknown scenario", ["study", "receding", "--only", "nope", "--out", "{tmp}"], 2,
+     usage("--only", "unknown scenario(s) nope; expected some of split, large, merge, corridor, forest")),
+    ("study receding start 12", ["study", "receding", "--starts", "12", "--out", "{tmp}"], 2,
+     usage("--starts", f"{SPLIT_STARTS}; got '12'")),
     ("serve --read-timeout past the limit", ["serve", "split", "--read-timeout", "4000"], 2,
      "error: --read-timeout must be 1..3600 s (MAX_READ_TIMEOUT), got 4000"),
 ]

@@ -17,7 +17,7 @@ from greedy_perspectives.cli import cli
 COMMANDS = ([], ["scenario"], ["scenario", "show"], ["scenario", "validate"], ["doctor"], ["render"], ["plan"],
             ["sweep"], ["reproduce"], ["serve"], ["bench"], ["bench", "render"], ["bench", "plan"],
             ["bench", "service"], ["bench", "all"], ["bench", "altitude"], ["bench", "executors"], ["study"],
-            ["study", "exact"], ["study", "altitude"])
+            ["study", "exact"], ["study", "altitude"], ["study", "receding"])
 
 
 def run(*args):

@@ -104,7 +104,8 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     out = tmp_path / "rep"
     # --only: repeated and comma-separated, any case, duplicates once
     r = CliRunner().invoke(cli, [*cache, "reproduce", "--only", "Split", "--only", "split,SPLIT", "--starts", "0",
-                                 "--no-scaling", "--no-limits", "--no-exact", "--out", str(out), "--workers", "1"])
+                                 "--no-scaling", "--no-limits", "--no-exact", "--no-receding", "--out", str(out),
+                                 "--workers", "1"])
     assert r.exit_code == 0, r.output
     assert r.stdout.splitlines()[-1] == f"report: {out / 'REPORT.md'}"
     assert r.output.count("REPORT.md") == 1  # "report: ..." once, not also in the log
@@ -115,6 +116,7 @@ def test_reproduce_narrowed_to_one_scenario_writes_the_report_tables_and_honest_
     assert not {"scaling", "large_gif", "forest_gif"} & {name for name, _ in figures}
     text = (out / "REPORT.md").read_text()
     assert "Table II" in text and "Split" in text
+    assert "Receding study: not run" in text and not (out / "receding").exists()  # --no-receding
     wall = re.search(r"^- \*\*Wall time:\*\* ([\d.]+) s (?:\([\d.]+ min\) )?in all \(([\d.]+) s for the sweep;",
                      text, re.M)
     assert wall and float(wall[1]) > float(wall[2]), text[:1500]

@@ -370,7 +370,8 @@ def test_sections_come_in_order_after_the_header(tmp_path):
         "## At a glance", "## Runs found", "## Table I: scenarios", "## Table II: per-robot view reward",
         "## The paper's claims", "## Why our numbers differ from the published ones", "## Notes on the results",
         "## Who wins under equal limits", "## The exact optimum beside the greedy planners",
-        "## Altitude as a decision (issue 16): altitudes 3/5/7 m against fixed 5 m", "## Timing", "## Figures"]
+        "## Altitude as a decision (issue 16): altitudes 3/5/7 m against fixed 5 m",
+        "## Receding-horizon replanning on predicted motion", "## Timing", "## Figures"]
     assert "Figures not made (`--no-figures`)." in md
     assert "Not run (`reproduce --no-altitude`, or run `greedy-perspectives study altitude`)." in md
 

@@ -214,13 +214,15 @@ def sweep_cmd(scenarios: tuple[str, ...], planners: tuple[str, ...], starts: str
                                                   "alone: study altitude).")
 @click.option("--no-limits", is_flag=True, help="Skip the 'under equal limits' runs (feasible formation, fast motion).")
 @click.option("--no-exact", is_flag=True, help="Skip the exact-optimum study (100 small instances).")
+@click.option("--no-receding", is_flag=True, help="Skip the receding-horizon study (replanning on predicted "
+              "motion against the offline plan, into OUT/receding; alone: study receding).")
 @click.option("--scenario", "user_dirs", multiple=True, type=click.Path(file_okay=False),
               help="Run the experiment set on this scenario folder instead (repeatable; docs/worlds.md).")
 @_sweep_options
 @input_errors(only="--only", starts="--start", out="--out")
 def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figures: bool, no_altitude: bool,
-                  no_limits: bool, no_exact: bool, user_dirs: tuple[str, ...], out: str, workers: int | None,
-                  force: bool, executor: str, address: str | None) -> None:
+                  no_limits: bool, no_exact: bool, no_receding: bool, user_dirs: tuple[str, ...], out: str,
+                  workers: int | None, force: bool, executor: str, address: str | None) -> None:
     """Rerun the paper's experiments and write REPORT.md, tables/ and figures/ under --out."""
     _check_address(executor, address)
     if only and user_dirs:
@@ -242,7 +244,8 @@ def reproduce_cmd(only: tuple[str, ...], starts: str, no_scaling: bool, no_figur
         else:
             names = [n for part in only for n in part.split(",")] if only else None
             report, path = reproduce(names, starts, log_every=bar.log_every, started=started,
-                                     altitude=not no_altitude, limits=not no_limits, exact=not no_exact, **common)
+                                     altitude=not no_altitude, limits=not no_limits, exact=not no_exact,
+                                     receding=not no_receding, **common)
     finally:
         bar.close()
     click.echo(f"report: {path}")

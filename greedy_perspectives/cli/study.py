@@ -6,6 +6,10 @@ instance (stderr, not with ``-q``), then the ratio table; writes ``study.json`` 
 (:mod:`greedy_perspectives.runs.limits`) sweeps the "under equal limits" runs into ``--out/runs``
 and writes ``--out/LIMITS.md``, the REPORT.md section alone.
 
+``study receding``: the receding-horizon study (:mod:`greedy_perspectives.runs.study_receding`),
+the section ``reproduce`` writes too; files into ``--out`` (``OUT/receding`` of a results folder
+is where the report reads them), prints the fraction table.
+
 ``study altitude``: the altitude study (:mod:`greedy_perspectives.runs.study_altitude`), the
 section ``reproduce`` writes too; runs into ``OUT/altitude``, prints the section (Markdown).
 """
@@ -17,7 +21,7 @@ from typing import Any
 
 import click
 
-from ..runs.api import limits_study_cli
+from ..runs.api import limits_study_cli, receding_study_cli
 from ..runs.inputs import parse_starts
 from ..runs.study_exact import table_markdown, write_exact_study
 from ..scenario import PAPER_SCENARIOS
@@ -95,3 +99,25 @@ def altitude_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | No
         log.error(f"failed: {stem}: {err}")
     if report.failed:
         raise SystemExit(1)
+
+
+@study.command("receding")
+@click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or repeated "
+              "(default: all five).")
+@click.option("--starts", "starts", default="all", show_default=True,
+              help="Start configurations: K, K-L, K,L,... or all.")
+@click.option("--out", type=click.Path(file_okay=False), default="results/receding", show_default=True,
+              help="Folder for study.json, table.md, fraction.png and one JSON per scenario (REPORT.md reads "
+                   "RESULTS/receding).")
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Processes, one scenario each (default 2).")
+@click.option("--no-figures", is_flag=True, help="No figure.")
+@input_errors(only="--only", starts="--starts", out="--out")
+def receding_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | None, no_figures: bool) -> None:
+    """Receding-horizon replanning (scripted, constant-velocity, noisy; W = 2, 4, 8, H) against the offline plan."""
+    o = options()
+    names = [n for part in only for n in part.split(",")] if only else None
+    res = receding_study_cli(out, names, starts, workers=workers, backend=o.gl, cache_dir=o.cache_dir,
+                             figures=not no_figures)
+    from ..runs.study_receding import table_markdown
+
+    click.echo(table_markdown(res["summary"]), nl=False)

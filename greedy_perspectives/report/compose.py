@@ -41,6 +41,7 @@ from .limits import limits_cost_table, limits_section, limits_table
 from .plots import make_figures
 from .prose import deviation_text, scaling_note
 from .readme import BLOCK_FILE, readme_block
+from .receding import receding_section
 from .rerender import Rerenderer, evaluate_rescored, evaluate_traj
 from .tables import (
     FORMATION_TOL,
@@ -357,10 +358,14 @@ def _exact(p: Parts) -> list[str]:
     return exact_section(p.out)
 
 
+def _receding(p: Parts) -> list[str]:
+    return receding_section(p.out)
+
+
 #: The sections of REPORT.md after the header, in order.
 SECTIONS: tuple[Callable[[Parts], list[str]], ...] = (
     _at_a_glance, _runs_found, _table_i, _table_ii, _claims, _why_differ, _notes, _limits, _exact, _altitude,
-    _timing, _figures)
+    _receding, _timing, _figures)
 
 
 def compose(p: Parts) -> str:

@@ -14,6 +14,7 @@ aggregate is independent of the order the files were listed in.
 
 from __future__ import annotations
 
+import json
 import math
 from collections import defaultdict
 from collections.abc import Iterable
@@ -27,9 +28,9 @@ from .. import paper
 from ..runs.summary import load_runs
 from ..scenario import Camera, Scenario
 
-__all__ = ["ReportData", "Record", "NOT_RUN", "MODES", "MODE_TITLES", "load_report_data", "load_scenarios",
-           "scaling_rows", "scaling_label", "first_start", "plan_inputs", "mean_std", "h1_per_robot", "starts_note",
-           "pct"]
+__all__ = ["ReportData", "Record", "NOT_RUN", "load_study", "MODES", "MODE_TITLES", "load_report_data",
+           "load_scenarios", "scaling_rows", "scaling_label", "first_start", "plan_inputs", "mean_std", "h1_per_robot",
+           "starts_note", "pct"]
 
 #: A run record (one run file's JSON).
 Record = dict[str, Any]
@@ -97,6 +98,18 @@ class ReportData:
         for r in self.runs:
             out[r.get("group", "main")] += 1
         return dict(sorted(out.items()))
+
+
+def load_study(out: str | Path | None, folder: str, *keys: str) -> dict[str, Any] | None:
+    """``<out>/<folder>/study.json`` as a dict when it is readable and has every one of ``keys``
+    non-empty, else None (a study that did not run, or one killed before it wrote its last file)."""
+    if out is None:
+        return None
+    try:
+        obj = json.loads((Path(out) / folder / "study.json").read_text())
+    except (OSError, ValueError):
+        return None
+    return obj if isinstance(obj, dict) and all(obj.get(k) for k in keys) else None
 
 
 def load_report_data(out: str | Path) -> ReportData:

@@ -6,10 +6,9 @@ A missing or unreadable ``study.json`` makes the section say "not run".
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-from .data import NOT_RUN
+from .data import NOT_RUN, load_study
 
 __all__ = ["exact_section", "EXACT_FOLDER"]
 
@@ -17,22 +16,12 @@ __all__ = ["exact_section", "EXACT_FOLDER"]
 EXACT_FOLDER = "exact"
 
 
-def _load(out: Path | None) -> dict | None:
-    if out is None:
-        return None
-    try:
-        obj = json.loads((Path(out) / EXACT_FOLDER / "study.json").read_text())
-    except (OSError, ValueError):
-        return None
-    return obj if isinstance(obj, dict) and obj.get("summary") else None
-
-
 def exact_section(out: Path | None) -> list[str]:
     """The section's lines (``out``: the results folder; None or no study: "not run")."""
     from ..runs.study_exact import table_markdown
 
     L = ["## The exact optimum beside the greedy planners", ""]
-    obj = _load(out)
+    obj = load_study(out, EXACT_FOLDER, "summary")
     if obj is None:
         return L + [f"Exact study: {NOT_RUN} (`reproduce` without `--no-exact`, or `greedy-perspectives study exact "
                     "--out <this folder>/exact`).", ""]

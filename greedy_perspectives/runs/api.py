@@ -32,7 +32,7 @@ from .sweep import PROGRESS_EVERY_S, SweepReport, sweep
 from .tasks import PAPER_SCENARIOS, make_tasks, reproduce_tasks
 from .worker import run_plan
 
-__all__ = ["plan_runs", "sweep_scenarios", "reproduce", "Progress", "limits_study_cli"]
+__all__ = ["plan_runs", "sweep_scenarios", "reproduce", "Progress", "limits_study_cli", "receding_study_cli"]
 
 log = logging.getLogger("greedy_perspectives.runs")
 
@@ -168,6 +168,35 @@ def limits_study_cli(out: PathLike, only: Sequence[str] | None = None, starts: s
     return limits_study(out, names, ks, workers=workers, backend=backend, cache_dir=cache_dir)
 
 
+def receding_study_cli(out: PathLike, only: Sequence[str] | None = None, starts: str | Sequence[int] = "all",
+                       workers: int | None = None, backend: str | None = None, cache_dir: PathLike | None = None,
+                       figures: bool = True) -> dict[str, Any]:
+    """``study receding``: :func:`~.study_receding.receding_study` into ``out`` on ``only`` (some
+    of the paper scenarios, any case) x ``starts``, always rerun; bad names or starts raise
+    :class:`InputError`."""
+    from .study_receding import receding_study
+
+    names = _check_names(only)
+    ks = None if isinstance(starts, str) and starts.strip().lower() == "all" else parse_starts(starts, 10)
+    return receding_study(out, names, ks, workers=workers, backend=backend, cache_dir=cache_dir, figures=figures,
+                          force=True)
+
+
+def _receding_section(out: PathLike, names: list[str] | None, ks: Sequence[int] | None, **options: Any) -> None:
+    """The part of the receding-horizon study ``reproduce`` runs (those of ``names`` in
+    :data:`~.study_receding.REPRODUCE_SCENARIOS`, the first
+    :data:`~.study_receding.REPRODUCE_STARTS` of ``ks``) into ``out/receding``."""
+    from .study_receding import REPRODUCE_SCENARIOS, REPRODUCE_STARTS, receding_study
+
+    study = [n for n in (names or PAPER_SCENARIOS) if n in REPRODUCE_SCENARIOS]
+    if not study:
+        log.info("receding study: none of these scenarios is in reproduce's part of it (study receding runs them)")
+        return
+    rec = receding_study(Path(out) / "receding", study, list(range(10) if ks is None else ks)[:REPRODUCE_STARTS],
+                         **options)
+    log.info(f"receding study: {len(rec['studies'])} scenarios, {rec['seconds']:.0f} s")
+
+
 def _exact_section(out: PathLike, say: Callable[[str], None]) -> None:
     """The exact-optimum study of the report (:func:`~.study_exact.write_exact_study`, resumable)
     into ``out/exact``, with a progress line every 10 instances."""
@@ -187,7 +216,7 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
               cache_dir: PathLike | None = None, progress: Progress | None = None,
               on_swept: Callable[[SweepReport], None] | None = None, log_every: float | None = PROGRESS_EVERY_S,
               started: float | None = None, altitude: bool = True, limits: bool = True,
-              exact: bool = True) -> tuple[SweepReport, Path]:
+              exact: bool = True, receding: bool = True) -> tuple[SweepReport, Path]:
     """Rerun the paper's experiments (:func:`~.tasks.reproduce_tasks`; ``only`` some of
     :data:`~.tasks.PAPER_SCENARIOS`, ``starts`` some of 0..9) into ``out/runs``, write
     ``out/summary.csv``, call ``on_swept(report)``, then write ``out/REPORT.md``, ``tables/`` and
@@ -196,7 +225,10 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
     the ``time.perf_counter()`` of the command's start (default: this call's), for the report's
     whole-command wall time. ``limits``: also the "under equal limits" runs
     (:func:`~.limits.limits_tasks`); ``exact``: also the exact-optimum study
-    (:data:`~.study_exact.REPORT_INSTANCES` instances into ``out/exact``); ``altitude``: also the
+    (:data:`~.study_exact.REPORT_INSTANCES` instances into ``out/exact``); ``receding``: also the
+    receding-horizon study's part :data:`~.study_receding.REPRODUCE_SCENARIOS` x the first
+    :data:`~.study_receding.REPRODUCE_STARTS` starts (of those asked for) into ``out/receding``,
+    kept when a whole study is there; ``altitude``: also the
     altitude study (:mod:`~.study_altitude`) on the same scenarios and the first
     :data:`~.study_altitude.REPRODUCE_STARTS` of the starts into ``out/altitude`` (after
     ``on_swept``); each a REPORT.md section, which says "not run" without it."""
@@ -224,6 +256,9 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
         report.failed.extend(alt.failed)  # a failed altitude run fails the command too
     if exact:
         _exact_section(out, log.info)
+    if receding:
+        _receding_section(out, names, ks, workers=workers, cache_dir=cache_dir, backend=backend, figures=figures,
+                          force=force)
     from ..report import write_report
 
     path = write_report(out, figures=figures, sweep_seconds=report.seconds, progress=log.info,
