@@ -91,7 +91,7 @@ def _study(name, fractions, error=0.9, robots=4):
 
 def test_summary_table_and_prose_on_hand_made_rows(tmp_path):
     a = _study("split", {"constant-velocity W=8": 0.6, "scripted W=8": 0.98}, error=1.2)
-    b = _study("corridor", {"constant-velocity W=8": 0.8, "scripted W=8": 0.96}, error=0.6)
+    b = _study("corridor", {"constant-velocity W=8": 0.8, "scripted W=8": 0.96, "scripted W=4": 1.01}, error=0.6)
     summary = summary_rows([a, b])
     cell = next(r for r in summary if r["scenario"] == "split" and r["predictor"] == "constant-velocity"
                 and r["window"] == 8)
@@ -108,5 +108,6 @@ def test_summary_table_and_prose_on_hand_made_rows(tmp_path):
     assert "Most is lost in Split (0.600 at W = 8; constant-velocity error 1.20 m one step ahead), least in " \
            "Corridor (0.800; 0.60 m); the scenarios lose in the order of that error" in text
     assert "(scripted) the same replanning keeps 0.970 at W = 8 and 0.500 at W = H" in text
+    assert "Above 1 (Corridor scripted W=4 1.010): replanning can beat the offline plan" in text
     assert "move 1.50 m per 0.3 s step on average (up to 3.0 m) and turn by more than 45 degrees on 50%" in text
     assert "| Split | 4 | 0.10 / 0.20 | 0.10 / 0.20 | 100 | 0 | 1.20 / 2.00 | 0.40 / 1.20 |" in text

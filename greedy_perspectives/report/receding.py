@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from ..runs.study_receding import ERROR_AHEAD, config_label, table_markdown
 from ..scenario import PAPER_SCENARIOS
 from .data import NOT_RUN, load_study
 
@@ -35,8 +36,6 @@ def _metres(pair: list[float | None] | None) -> str:
 def _latency_table(obj: dict[str, Any]) -> list[str]:
     """Per scenario: robots, replan latency at W = 8 (constant velocity) and W = H, views rendered
     per replan, collisions over every run, the predictors' error."""
-    from ..runs.study_receding import ERROR_AHEAD
-
     s = obj["summary"]
     lines = [f"| Test | robots | W=8 p50 / p95 (s) | W=H p50 / p95 (s) | views rendered per replan (W=8) | "
              f"collisions (all runs) | constant-velocity error 1 / {ERROR_AHEAD} steps ahead (m) | "
@@ -76,6 +75,10 @@ def _prose(obj: dict[str, Any]) -> list[str]:
     no5 = float(np.mean([st["prediction_error"]["noisy 0.5 m"][0] for st in obj["studies"]]))
     cv1 = float(np.mean([e[0] for e in err.values()]))
     sc2, sc4 = _mean(s, "scripted", 2), _mean(s, "scripted", 4)
+    over = [r for r in s if r["mean"] > 1.0]
+    listed = ", ".join(f"{r['scenario'].capitalize()} {config_label(r['predictor'], r['window'], r['noise'])} "
+                       f"{r['mean']:.3f}" for r in over)
+    above = f" Above 1 ({listed}): replanning can beat the offline plan, which is greedy, not optimal." if over else ""
     cause = ("most of the loss is the prediction, not the window" if sc8 - cv8 > 1 - sc8 else
              "the window costs as much as the prediction")
     order = [r["scenario"] for r in cv_rows]
@@ -88,8 +91,8 @@ def _prose(obj: dict[str, Any]) -> list[str]:
          f"keeps {cv8:.3f} of the offline known-trajectory view reward at W = 8 and {cvh:.3f} at W = H (mean over "
          f"scenarios); with the true future (scripted) the same replanning keeps {sc8:.3f} at W = 8 and "
          f"{sch:.3f} at W = H, where it is the offline plan exactly: {cause}.",
-         f"- **The window, with the true future.** W = 2 keeps {sc2:.3f}, W = 4 {sc4:.3f}, W = 8 {sc8:.3f}: a robot "
-         "planning a few steps ahead cannot see where the actors go next, so it moves the robots there later.",
+         f"- **The window, with the true future.** W = 2 keeps {sc2:.3f}, W = 4 {sc4:.3f}, W = 8 {sc8:.3f}: planning "
+         "only a few steps ahead, the robots cannot see where the actors go next and move there later." + above,
          f"- **Where.** Most is lost in {worst['scenario'].capitalize()} ({worst['mean']:.3f} at W = 8; "
          f"constant-velocity error {err[worst['scenario']][0]:.2f} m one step ahead), least in "
          f"{best['scenario'].capitalize()} ({best['mean']:.3f}; {err[best['scenario']][0]:.2f} m); {follows}. "
@@ -113,8 +116,6 @@ def receding_section(out: Path | None) -> list[str]:
     if obj is None:
         return L + [f"Receding study: {NOT_RUN} (`reproduce` without `--no-receding`, or `greedy-perspectives study "
                     "receding --out <this folder>/receding`).", ""]
-    from ..runs.study_receding import table_markdown
-
     ks = obj["starts"]
     L += [f"The paper plans offline with known actor trajectories. Here the robots replan at every step "
           f"(`--planner receding`, K = 1) knowing the actors only up to that step: a predictor gives their "
