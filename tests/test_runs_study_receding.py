@@ -109,5 +109,6 @@ def test_summary_table_and_prose_on_hand_made_rows(tmp_path):
            "Corridor (0.800; 0.60 m); the scenarios lose in the order of that error" in text
     assert "(scripted) the same replanning keeps 0.970 at W = 8 and 0.500 at W = H" in text
     assert "Above 1 (Corridor scripted W=4 1.010): replanning can beat the offline plan" in text
+    assert "The most sensitive to noise is Split (0.500 at 1 m)." in text  # a tie: the first scenario
     assert "move 1.50 m per 0.3 s step on average (up to 3.0 m) and turn by more than 45 degrees on 50%" in text
     assert "| Split | 4 | 0.10 / 0.20 | 0.10 / 0.20 | 100 | 0 | 1.20 / 2.00 | 0.40 / 1.20 |" in text

@@ -74,6 +74,7 @@ def _prose(obj: dict[str, Any]) -> list[str]:
               "turns": float(np.mean([m["turn_share"] for m in am]))}
     no5 = float(np.mean([st["prediction_error"]["noisy 0.5 m"][0] for st in obj["studies"]]))
     cv1 = float(np.mean([e[0] for e in err.values()]))
+    shaky = min((r for r in s if r["predictor"] == "noisy" and r["noise"] == 1.0), key=lambda r: r["mean"])
     sc2, sc4 = _mean(s, "scripted", 2), _mean(s, "scripted", 4)
     over = [r for r in s if r["mean"] > 1.0]
     listed = ", ".join(f"{r['scenario'].capitalize()} {config_label(r['predictor'], r['window'], r['noise'])} "
@@ -103,7 +104,8 @@ def _prose(obj: dict[str, Any]) -> list[str]:
          "to stand still.",
          f"- **A better predictor would pay.** The true future with Gaussian position noise (W = 8; sigma times "
          f"sqrt(steps ahead)) keeps {noisy}; the noisy predictor at 0.5 m is {no5:.2f} m off one step ahead "
-         f"on average against constant velocity's {cv1:.2f} m.",
+         f"on average against constant velocity's {cv1:.2f} m. The most sensitive to noise is "
+         f"{shaky['scenario'].capitalize()} ({shaky['mean']:.3f} at 1 m).",
          f"- **Collisions.** {coll} environment or inter-robot collisions over all runs (the constraints hold "
          "in every window)."]
     return L
