@@ -136,8 +136,9 @@ def receding_section(out: Path | None) -> list[str]:
         L += [f"![receding fraction]({RECEDING_FOLDER}/fraction.png)", "",
               "*Left: fraction of the offline view reward against the window, scripted (solid) and constant "
               "velocity (dashed). Right: the noisy predictor at W = 8 against sigma (0: scripted).*", ""]
-    L += ["Latency per replan as measured in the study (one warm oracle per scenario: predicted poses recur "
-          "across starts and windows, so many views are rendered once for several runs; `bench replan` gives "
-          "the cold figures), and the predictors' mean position error:", ""]
+    L += ["Latency per replan as measured in the study (one oracle per scenario: predicted poses recur "
+          "across starts and windows, so the first start of a configuration renders views the later ones reuse; "
+          "p50 is the median over starts, p95 the highest, usually the first start's; `bench replan` gives the "
+          "cold figures), and the predictors' mean position error:", ""]
     L += _latency_table(obj) + ["", f"Cost: {obj.get('seconds', float('nan')):.1f} s for the study.", ""]
     return L
