@@ -87,6 +87,25 @@ def test_receding_start_cell_rule_on_the_corridor(tmp_path):
     assert res.info["fallbacks"] == 0 and collisions(res, sc) == (0, 0, 0)
 
 
+def test_a_protected_robot_stuck_away_from_its_start_falls_back_to_holding_current_cells(tmp_path):
+    # one-step windows; robot 2 (x = 3) is drawn to the dead end x = 5 by t = 2, robots 0 (x = 2) and
+    # 1 (x = 1), planned first, follow it to x = 5 and x = 4 at t = 3: robot 2 is stuck at k = 2,
+    # protecting its start x = 3 does not free it, so the window holds every robot's current cell
+    def drawn(cells):
+        tb = np.zeros((4, 6, 3))
+        for t, x in enumerate(cells, start=1):
+            tb[t, x, 1] = 1e4
+        return tb
+
+    tables = [drawn([3, 4, 5]), drawn([2, 3, 4]), drawn([4, 5, 5])]
+    sc = corridor_scenario(tmp_path, (2, 1, 3), horizon=4, distinct_cameras=True)
+    res = plan_receding(sc, _PosedTableOracle(tables), 0, window=1, predictor="scripted")
+    assert [r.states[:, 0].tolist() for r in res.robots] == [[2, 3, 4, 4], [1, 2, 3, 3], [3, 4, 5, 5]]
+    assert [r["fallback"] for r in res.measured["replans"]] == [False, False, True]
+    assert res.info["fallbacks"] == 1 and res.info["protected_starts"] == [2]
+    assert collisions(res, sc) == (0, 0, 0)
+
+
 @pytest.mark.parametrize("replan_every", [1, 2])
 def test_receding_on_the_tiny_world(tmp_path, make_renderer, replan_every):
     sc = tiny_scenario(tmp_path, horizon=6)
