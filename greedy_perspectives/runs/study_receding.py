@@ -15,11 +15,12 @@ replan step (it is independent of the robots).
 One oracle per scenario plans all of its runs, so views rendered for one run (the same predicted
 poses recur across starts and windows: a prediction depends on the actors only) are reused by
 the next: latencies here are those of a warm oracle; ``bench replan`` measures them cold.
-:func:`receding_study` runs the scenarios in up to ``workers`` processes (the most robots
-first) and writes ``<folder>/<scenario>.json`` as each ends (resumable: a file of the same starts
-and configs is kept), then ``study.json`` (every row and the summary of :func:`summary_rows`),
-``table.md`` and ``fraction.png``. The run order and the seed make every number but the seconds
-the same in every run of the study.
+:func:`receding_study` runs the scenarios in up to ``workers`` processes (the costliest first,
+:data:`_COST_ORDER`) and writes ``<folder>/<scenario>.json`` as each ends (resumable: a file of
+the same starts and configs is kept), then ``study.json`` (every row and the summary of
+:func:`summary_rows`), ``table.md`` and ``fraction.png``. The fixed run order and seed make every
+number the same in every run of the study, except the seconds and the views rendered (which
+depend on what the oracle's disk cache already holds).
 """
 
 from __future__ import annotations
