@@ -30,6 +30,19 @@ from .common import Group, input_errors, log, options
 __all__ = ["study"]
 
 
+def _only_and_starts(f: Any) -> Any:
+    """``--only NAMES`` (paper scenarios, comma-separated or repeated) and ``--starts``."""
+    f = click.option("--starts", "starts", default="all", show_default=True,
+                     help="Start configurations: K, K-L, K,L,... or all.")(f)
+    return click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or "
+                        "repeated (default: all five).")(f)
+
+
+def _names(only: tuple[str, ...]) -> list[str] | None:
+    """``--only``'s names, split at commas; None for all."""
+    return [n for part in only for n in part.split(",")] if only else None
+
+
 @click.group(cls=Group)
 def study() -> None:
     """Studies beyond the paper's experiments."""
@@ -54,10 +67,7 @@ def exact_cmd(instances: int, seed: int, out: str) -> None:
 
 
 @study.command("limits")
-@click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or repeated "
-              "(default: all five).")
-@click.option("--starts", "starts", default="all", show_default=True,
-              help="Start configurations: K, K-L, K,L,... or all.")
+@_only_and_starts
 @click.option("--out", type=click.Path(file_okay=False), default="results", show_default=True,
               help="Results folder: runs/ (shared with reproduce: runs already there are not rerun) and LIMITS.md.")
 @click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes (default: CPU count).")
@@ -65,7 +75,7 @@ def exact_cmd(instances: int, seed: int, out: str) -> None:
 def limits_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | None) -> None:
     """Who wins under equal limits: formation, feasible formation, sequential at paper and fast motion."""
     o = options()
-    names = [n for part in only for n in part.split(",")] if only else None
+    names = _names(only)
     report, path = limits_study_cli(out, names, starts, workers=workers, backend=o.gl, cache_dir=o.cache_dir)
     click.echo(f"limits: {path}")
     if not report.ok:
@@ -102,10 +112,7 @@ def altitude_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | No
 
 
 @study.command("receding")
-@click.option("--only", multiple=True, metavar="NAMES", help="Paper scenarios, comma-separated or repeated "
-              "(default: all five).")
-@click.option("--starts", "starts", default="all", show_default=True,
-              help="Start configurations: K, K-L, K,L,... or all.")
+@_only_and_starts
 @click.option("--out", type=click.Path(file_okay=False), default="results/receding", show_default=True,
               help="Folder for study.json, table.md, fraction.png and one JSON per scenario (REPORT.md reads "
                    "RESULTS/receding).")
@@ -115,7 +122,7 @@ def altitude_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | No
 def receding_cmd(only: tuple[str, ...], starts: str, out: str, workers: int | None, no_figures: bool) -> None:
     """Receding-horizon replanning (scripted, constant-velocity, noisy; W = 2, 4, 8, H) against the offline plan."""
     o = options()
-    names = [n for part in only for n in part.split(",")] if only else None
+    names = _names(only)
     res = receding_study_cli(out, names, starts, workers=workers, backend=o.gl, cache_dir=o.cache_dir,
                              figures=not no_figures)
     from ..runs.study_receding import table_markdown
