@@ -217,3 +217,21 @@ def test_cli_plan_receding_json_has_the_common_keys_and_the_replans(tmp_path, ma
         assert key in rec
     assert rec["planner"] == "receding" and len(rec["replans"]) == 7 and rec["collision_rate"] == 0
     assert rec["info"]["window"] == 2 and rec["info"]["predictor"] == "scripted"
+
+
+@pytest.mark.parametrize("case", ["authors-code", "levels"])
+def test_plan_refuses_what_receding_cannot_plan_before_writing_anything(tmp_path, case):
+    from click.testing import CliRunner
+
+    from greedy_perspectives.cli import cli
+    from greedy_perspectives.runs.study_altitude import variant_scenario
+
+    out = tmp_path / "out"
+    if case == "authors-code":  # the authors' shared camera cache: named as the --compat option's fault
+        args, last = ["split", "--compat", "authors-code"], "Error: Invalid value for --compat: compat 'authors-code'"
+    else:  # altitude levels: the scenario's fault
+        args = [str(variant_scenario("split", tmp_path)), "--compat", "paper"]
+        last = "Error: planner 'receding' does not plan over altitude levels; scenario 'split-altitudes'"
+    r = CliRunner().invoke(cli, ["plan", *args, "--planner", "receding", "--out", str(out)])
+    assert r.exit_code == 2 and "Traceback" not in r.output, r.output
+    assert r.output.strip().splitlines()[-1].startswith(last) and not out.exists()

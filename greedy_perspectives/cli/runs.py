@@ -83,7 +83,7 @@ def _mean_row(records: list[dict]) -> str:
                    "second core; auto: 2 where the machine has 2 cores or more; the same plan bit for bit; "
                    "docs/performance.md).")
 @input_errors(starts="--start", out="--out", window="--window", replan_every="--replan-every", predictor="--predictor",
-              noise="--noise")
+              noise="--noise", compat="--compat")
 def plan_cmd(scenario_path: str, planner: str, starts: str, compat: str, out: str | None, as_json: bool,
              window: int, replan_every: int, predictor: str, noise: float, seed: int, animate: bool,
              render_processes: str) -> None:

@@ -57,8 +57,8 @@ from .predictors import PREDICTORS, Predictor, make_predictor
 from .result import PlanResult, RobotPlan
 from .sequential import stationary_flags
 
-__all__ = ["plan_receding", "check_receding_options", "DEFAULT_WINDOW", "DEFAULT_REPLAN_EVERY",
-           "DEFAULT_PREDICTOR"]
+__all__ = ["plan_receding", "check_receding_options", "check_receding_scenario", "DEFAULT_WINDOW",
+           "DEFAULT_REPLAN_EVERY", "DEFAULT_PREDICTOR"]
 
 DEFAULT_WINDOW = 8  # steps planned ahead at each replan
 DEFAULT_REPLAN_EVERY = 1  # steps executed between replans
@@ -78,6 +78,16 @@ def check_receding_options(window: Any, replan_every: Any, predictor: Any, noise
         raise ValueError(f"predictor must be one of {', '.join(PREDICTORS)} (or a callable), got {predictor!r}")
     if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not math.isfinite(noise) or noise < 0:
         raise ValueError(f"noise must be a finite number >= 0 (m), got {noise!r}")
+
+
+def check_receding_scenario(scenario: Scenario, compat: str) -> None:
+    """``ValueError`` for what the receding planner cannot plan: a scenario with altitude levels,
+    or a ``compat`` mode with the authors' shared camera cache (``authors-camera``,
+    ``authors-code``); the message starts with ``compat`` in the second case."""
+    check_supported(scenario, "receding")
+    if compat_flags(compat).shared_camera_cache:
+        raise ValueError(f"compat {compat!r}: the receding planner does not emulate the authors' shared camera "
+                         "cache (use paper or an authors-* mode without it)")
 
 
 class _Window:
@@ -213,13 +223,11 @@ def plan_receding(scenario: Scenario, oracle: DensityOracle, start: int = 0, win
     ``window`` W (steps planned ahead), ``replan_every`` K (steps executed per replan, ``<= W``),
     ``predictor`` (a name of :data:`~.predictors.PREDICTORS` or a :data:`~.predictors.Predictor`),
     ``noise`` (m, for ``noisy``) and ``seed``; ``order``: planning order (default index order).
-    ``compat``: only the stationary rule applies (``authors-camera``'s shared cache is refused).
+    ``compat``: the stationary and start-cell rules apply (:func:`check_receding_scenario`).
     """
     check_receding_options(window, replan_every, predictor, noise)
-    check_supported(scenario, "receding")
+    check_receding_scenario(scenario, compat)
     flags = compat_flags(compat)
-    if flags.shared_camera_cache:
-        raise ValueError(f"compat {compat!r}: the receding planner does not emulate the authors' shared camera cache")
     t_start = time.perf_counter()
     stats0 = (oracle.stats.hits, oracle.stats.misses, oracle.stats.render_seconds)
     sc = scenario

@@ -69,6 +69,8 @@ def plan_runs(scenario: str | Scenario, planner: str = "sequential", starts: str
     if animate and out is None:
         raise InputError("animate needs out (the animations are written there)", "animate")
     sc = scenario if isinstance(scenario, Scenario) else load(scenario)
+    if planner == "receding":
+        _check_receding_scenario(sc, compat)
     if planner == "formation-tracking" and sc.formation is None:
         raise InputError(f"scenario {sc.name!r} has no formation section (formation-tracking flies its slots)")
     if planner == "formation":
@@ -120,6 +122,17 @@ def _check_receding(opts: dict[str, Any]) -> None:
     except ValueError as exc:
         param = str(exc).split(" ", 1)[0].rstrip(":")
         raise InputError(str(exc), param) from None
+
+
+def _check_receding_scenario(sc: Scenario, compat: str) -> None:
+    """:func:`~..planners.receding.check_receding_scenario` as an :class:`InputError` (naming
+    ``compat`` when the mode is at fault), before anything is planned or written."""
+    from ..planners.receding import check_receding_scenario
+
+    try:
+        check_receding_scenario(sc, compat)
+    except ValueError as exc:
+        raise InputError(str(exc), "compat" if str(exc).startswith("compat") else None) from None
 
 
 def sweep_scenarios(scenarios: Sequence[str], planners: Sequence[str] = ("sequential",),
