@@ -9,6 +9,8 @@ import math
 import pytest
 
 from greedy_perspectives import __version__, bench
+from greedy_perspectives.bench.passes import pass_model
+from greedy_perspectives.render.reduce import PassStats
 
 RENDER_KEYS = {"naive_states_per_s", "states_per_s", "ratio", "ratio_per_round", "compute_reduction_states_per_s",
                "readback_vs_compute", "sweep_states_per_s", "sweep_compute_states_per_s", "sweep_states",
@@ -135,7 +137,13 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     from greedy_perspectives.bench.render import bench_sweeps, scenario_records
 
     res = bench_sweeps(("split", "merge"), steps=2)
-    assert set(res) == {"sweeps", "sweep_steps", "renderer", "two_process"}
+    assert set(res) == {"sweeps", "sweep_steps", "renderer", "two_process", "passes"}
+    costs, models = res["passes"]["costs"], res["passes"]["sweeps"]
+    assert _positive(costs["clear_read_us"], costs["draw_us"], costs["pixel_ns"]) and "llvmpipe" in costs["renderer"]
+    assert list(models) == ["split", "merge"]
+    for m in models.values():  # one rasterised state or more per sweep, each with a pass or more
+        assert m["views"] > 0 and 0 < m["rasterised_share"] <= m["passes_per_state"]
+        assert m["mean_pass_px"] > 0 and 0 < m["draw_seconds"] < m["seconds"] and m["plan_seconds"] > 0
     tp = res["two_process"]
     assert tp["scenario"] == "split" and tp["states"] == 30 * 30 * 8 * 15 and tp["equal"] is True
     assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05)
@@ -153,12 +161,46 @@ def test_sweeps_default_to_the_five_paper_scenarios(monkeypatch):
     from greedy_perspectives.scenario.catalog import PAPER_SCENARIOS
 
     seen = []
-    monkeypatch.setattr(R, "_sweep_one", lambda name, steps, backend: (seen.append((name, steps)) or 1.0, "gpu"))
+    stats = PassStats(views=10, rasterised=2, passes=4, map_draws=1, pixels=400, plan_seconds=0.5, draw_seconds=1.0)
+    monkeypatch.setattr(R, "_sweep_one",
+                        lambda name, steps, backend: (seen.append((name, steps)) or 1.0, "gpu", stats, 2.0))
     monkeypatch.setattr(R, "two_process_sweep", lambda backend: {"speedup": 1.5})
+    monkeypatch.setattr(R, "pass_costs", lambda backend: COSTS)
     res = R.bench_sweeps(steps=2)
     assert seen == [(n, 2) for n in PAPER_SCENARIOS] and len(seen) == 5
     assert res == {"sweeps": dict.fromkeys(PAPER_SCENARIOS, 1.0), "sweep_steps": 2, "renderer": "gpu",
-                   "two_process": {"speedup": 1.5}}
+                   "two_process": {"speedup": 1.5},
+                   "passes": {"costs": COSTS, "sweeps": dict.fromkeys(PAPER_SCENARIOS, pass_model(stats, 2.0, COSTS))}}
+
+
+#: Prices of one pass for the model tests: 10 us fixed, a 5 us draw, 1 ns per pixel.
+COSTS = {"clear_read_us": 10.0, "draw_us": 5.0, "pixel_ns": 1.0, "fragment_ns": 2.0}
+
+
+def test_the_pass_model_splits_a_sweep_by_the_prices_of_a_pass():
+    stats = PassStats(views=1000, rasterised=200, passes=250, map_draws=100, pixels=1_000_000, plan_seconds=0.25,
+                      draw_seconds=0.5)
+    m = pass_model(stats, 0.8, COSTS)
+    # fixed: 250 passes * 15 us + 100 map draws * 5 us = 4.25 ms; pixels: 1e6 * 1 ns = 1 ms
+    assert m == {"views": 1000, "rasterised_share": 0.2, "passes_per_state": 0.25, "mean_pass_px": 4000.0,
+                 "map_draws_per_pass": 0.4, "seconds": 0.8, "plan_seconds": 0.25, "draw_seconds": 0.5,
+                 "draw_us_per_pass": 2000.0, "fixed_price_share": 0.008, "pixel_price_share": 0.002,
+                 "rest_us_per_pass": 1979.0}
+    empty = pass_model(PassStats(), 0.0, COSTS)  # nothing drawn: no shares, no division by zero
+    assert empty["fixed_price_share"] is None and empty["views"] == 0 and empty["rest_us_per_pass"] == 0.0
+
+
+def test_the_pass_lines_name_the_prices_and_each_sweeps_split():
+    from greedy_perspectives.cli.bench import _pass_lines
+
+    stats = PassStats(views=1000, rasterised=200, passes=250, map_draws=100, pixels=1_000_000, plan_seconds=0.25,
+                      draw_seconds=0.5)
+    lines = _pass_lines({"costs": COSTS, "sweeps": {"split": pass_model(stats, 0.8, COSTS)}})
+    assert lines == ["one scissored pass on this driver: clear + read-back 10.0 us, a draw 5.0 us, 1.0 ns per "
+                     "pixel cleared and read, 2.0 ns per fragment",
+                     "split: 0.25 passes per state of 4,000 px (20 % of states rasterised); CPU planning 0.25 s, "
+                     "drawing 0.50 s (2000 us per pass); fixed prices 1 %, pixels 0 % of it, the rest 1979 us per pass"]
+    assert _pass_lines(None) == []
 
 
 def test_the_two_process_line_names_the_target_and_the_machines_ceiling():

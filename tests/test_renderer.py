@@ -603,6 +603,32 @@ def test_geometry_shader_draws_map_cell_as_box_hiding_the_actor_behind_it(make_r
     assert np.array_equal(fast, ref)
 
 
+def test_pass_stats_count_views_passes_map_draws_and_pixels(make_renderer):
+    from greedy_perspectives.camera import mvp_matrices
+    from greedy_perspectives.render.culling import cull_views
+
+    with make_renderer(_box_scene(True)) as r:
+        assert (r.stats.views, r.stats.passes, r.stats.pixels) == (0, 0, 0)
+        # t = 0: the actor seen past the box (one pass, map cells drawn); t = 1: the actor is
+        # behind the camera (culled: a view counted, no pass)
+        r.counts(SMALL, BOX_POSE[None], 0)
+        geo = r.geometry
+        rect = cull_views(mvp_matrices(SMALL, BOX_POSE[None]), geo.actor_corners[0], SMALL.render_size,
+                          SMALL.near).rects[0]
+        assert rect[2] * rect[3] > 0
+        s = r.stats
+        assert (s.views, s.rasterised, s.passes, s.map_draws) == (1, 1, 1, 1)
+        assert s.pixels == int(rect[2] * rect[3])
+        assert s.plan_seconds > 0 and s.draw_seconds > 0
+        r.counts(SMALL, BOX_POSE[None], 1)
+        assert (s.views, s.rasterised, s.passes, s.pixels) == (2, 1, 1, int(rect[2] * rect[3]))
+        r.counts(SMALL, BOX_POSE[None], 0, reference=True)  # the reference path is not counted
+        assert s.views == 2
+        s.reset()
+        assert (s.views, s.rasterised, s.passes, s.map_draws, s.pixels) == (0, 0, 0, 0, 0)
+        assert s.plan_seconds == 0.0 and s.draw_seconds == 0.0
+
+
 def test_ids_and_image_are_top_row_first_and_image_differs_exactly_where_the_actor_is(make_renderer):
     with make_renderer(_box_scene(True)) as r:
         ids0 = r.ids(SMALL, BOX_POSE, 0)

@@ -7,12 +7,14 @@ then a full sweep of one time step (every state, step ``horizon // 2``), each wi
 and with the compute-shader reduction. The variants are interleaved round by round and medians
 are reported, so a noisy shared machine slows them alike.
 
-With ``sweep_steps`` > 0 (the CLI's default), :func:`bench_sweeps` adds two keys beside the
+With ``sweep_steps`` > 0 (the CLI's default), :func:`bench_sweeps` adds these keys beside the
 scenarios: ``sweeps`` (paper scenario -> whole-step sweep states/s: every grid state of robot 1's
 camera at ``sweep_steps`` evenly spaced time steps, one :meth:`Renderer.counts` call per step, one
-timed pass after a warm-up), ``renderer`` (the driver's ``GL_RENDERER`` string) and
+timed pass after a warm-up), ``renderer`` (the driver's ``GL_RENDERER`` string),
 ``two_process`` (:func:`two_process_sweep`: Split's every state of every step through the oracle
-with one and with two render processes).
+with one and with two render processes) and ``passes`` (:mod:`.passes`: the driver's price of one
+scissored pass, ``costs``, and per sweep the passes per state and the share of its time those
+prices explain, ``sweeps``).
 """
 
 from __future__ import annotations
@@ -26,15 +28,17 @@ import numpy as np
 from .. import scenario as scenario_mod
 from ..camera import state_poses
 from ..geometry import SceneGeometry
+from ..render.reduce import PassStats
 from ..render.renderer import Renderer
 from ..runs.inputs import InputError
 from ..scenario import Camera
 from .common import Progress, cpu_scaling, sample_states, timed
+from .passes import pass_costs, pass_model
 
 __all__ = ["bench_render", "bench_sweeps", "scenario_records", "two_process_sweep"]
 
 #: The keys :func:`bench_render` adds beside the scenario records when ``sweep_steps`` > 0.
-EXTRA_KEYS = ("sweeps", "sweep_steps", "renderer", "two_process")
+EXTRA_KEYS = ("sweeps", "sweep_steps", "renderer", "two_process", "passes")
 
 #: Planning-path passes per timed round (one pass over ``sample`` states is too short to time).
 REPEATS = 10
@@ -135,15 +139,17 @@ def _bench_one(name: str, sample: int, rounds: int, backend: str | None, progres
         return _summary(seconds, case, bool(np.array_equal(a, b)), fast, rounds)
 
 
-def _sweep_one(name: str, steps: int, backend: str | None) -> tuple[float, str]:
-    """Whole-step sweep states/s of scenario ``name`` over ``steps`` time steps, and the renderer."""
+def _sweep_one(name: str, steps: int, backend: str | None) -> tuple[float, str, PassStats, float]:
+    """Whole-step sweep states/s of scenario ``name`` over ``steps`` time steps, the renderer, and
+    the timed sweep's passes (:class:`PassStats`) and seconds."""
     sc = scenario_mod.load(name)
     case = _case(sc, 1)
     ts = sorted({round(i * (sc.horizon - 1) / max(steps - 1, 1)) for i in range(steps)})
     with Renderer(SceneGeometry.from_scenario(sc), backend=backend) as r:
         r.counts(case.camera, case.sweep_poses[:64], ts[0])  # warm up shaders and targets
+        r.stats.reset()
         seconds = timed(lambda: [r.counts(case.camera, case.sweep_poses, t) for t in ts])
-        return round(len(ts) * len(case.sweep_poses) / seconds, 1), str(r.info["renderer"])
+        return round(len(ts) * len(case.sweep_poses) / seconds, 1), str(r.info["renderer"]), r.stats, seconds
 
 
 def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None = None) -> dict:
@@ -189,15 +195,20 @@ def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: 
     the whole-step sweeps of ``names`` (default: the five paper scenarios)."""
     from ..scenario.catalog import PAPER_SCENARIOS
 
-    rates, renderer = {}, ""
+    rates, renderer, passes = {}, "", {}
+    if progress:
+        progress("the driver's price of one scissored pass")
+    costs = pass_costs(backend)
     for name in names or PAPER_SCENARIOS:
         if progress:
             progress(f"sweep {name}: {steps} time steps")
-        rates[name], renderer = _sweep_one(name, steps, backend)
+        rates[name], renderer, stats, seconds = _sweep_one(name, steps, backend)
+        passes[name] = pass_model(stats, seconds, costs)
     if progress:
         progress("sweep split: every time step, one and two render processes")
     two = two_process_sweep(backend=backend)
-    return {"sweeps": rates, "sweep_steps": steps, "renderer": renderer, "two_process": two}
+    return {"sweeps": rates, "sweep_steps": steps, "renderer": renderer, "two_process": two,
+            "passes": {"costs": costs, "sweeps": passes}}
 
 
 def scenario_records(res: dict) -> dict:

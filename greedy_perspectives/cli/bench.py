@@ -56,11 +56,32 @@ def bench_render_cmd(names: tuple[str, ...], sample: int, rounds: int, sweep_ste
             click.echo(f"{name}: whole-step sweep {rate:,.0f} states/s ({res['sweep_steps']} time steps)")
         if "two_process" in res:
             click.echo(_two_process_line(res["two_process"]))
+        for line in _pass_lines(res.get("passes")):
+            click.echo(line)
         for name, r in scenario_records(res).items():
             click.echo(f"{name}: naive {r['naive_states_per_s']:,.0f} states/s, planning path "
                        f"{r['states_per_s']:,.0f} states/s, ratio {r['ratio']:.1f}x; full sweep "
                        f"{r['sweep_states_per_s']:,.0f} states/s; read-back vs compute reduction "
                        f"{r['readback_vs_compute']:.2f}x; counts equal reference: {r['counts_equal_reference']}")
+
+
+def _pass_lines(passes: dict | None) -> list[str]:
+    """``bench render``'s pass prices and, per sweep, passes per state and the share they explain."""
+    if not passes:
+        return []
+    c = passes["costs"]
+    lines = [f"one scissored pass on this driver: clear + read-back {c['clear_read_us']:.1f} us, a draw "
+             f"{c['draw_us']:.1f} us, {c['pixel_ns']:.1f} ns per pixel cleared and read, "
+             f"{c['fragment_ns']:.1f} ns per fragment"]
+    for name, m in passes["sweeps"].items():
+        fixed = "" if m["fixed_price_share"] is None else (
+            f"; fixed prices {100 * m['fixed_price_share']:.0f} %, pixels {100 * m['pixel_price_share']:.0f} % of it, "
+            f"the rest {m['rest_us_per_pass']:.0f} us per pass")
+        lines.append(f"{name}: {m['passes_per_state']:.2f} passes per state of {m['mean_pass_px']:,.0f} px "
+                     f"({100 * m['rasterised_share']:.0f} % of states rasterised); CPU planning "
+                     f"{m['plan_seconds']:.2f} s, drawing {m['draw_seconds']:.2f} s ({m['draw_us_per_pass']:.0f} us "
+                     f"per pass){fixed}")
+    return lines
 
 
 def _two_process_line(tp: dict) -> str:
@@ -242,6 +263,8 @@ def bench_all_cmd(output: str) -> None:
                    f"{v['naive_states_per_s']:,.0f}: {v['ratio']:.1f}x (sweep {v['sweep_states_per_s']:,.0f} states/s)")
     if "two_process" in r:
         click.echo(_two_process_line(r["two_process"]))
+    for line in _pass_lines(r.get("passes")):
+        click.echo(f"render {line}")
     click.echo(f"plan split start 0: cold {p['cold_seconds']:.2f} s, warm {p['warm_disk_seconds']:.2f} s "
                f"(the authors' C++: about {p['authors_cpp_seconds']:.0f} s, a recorded reference, not measured here)")
     for line in _service_lines(res["service"]) + _replan_lines(res["replan"]) + [_altitude_line(res["altitude"])]:

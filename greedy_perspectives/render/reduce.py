@@ -10,23 +10,57 @@ the same numbers (tests/test_renderer.py):
   rectangle into one host buffer and counts it with one ``np.bincount`` per :data:`HOST_PIXELS`;
 - :func:`reduce_compute` (``reduction="compute"``, OpenGL 4.3) adds each rectangle into a storage
   buffer with a compute shader and reads it once.
+
+:class:`PassStats` counts what the passes cost (``Renderer.stats``): on llvmpipe a pass has a
+fixed price of its own (a scissored clear, one or two draws, a flush at its read-back) beside
+its pixels, so passes per state explain a scenario's sweep rate (``bench render``'s ``passes``).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 
 import moderngl
 import numpy as np
 
-__all__ = ["HOST_PIXELS", "Readback", "reduce_compute"]
+__all__ = ["HOST_PIXELS", "PassStats", "Readback", "reduce_compute"]
 
 HOST_PIXELS = 1 << 22  # pixels: the read-back buffer (4 Mpx, 16 MB) before a bincount flush
 
 Rect = tuple[int, int, int, int]  # x, y, width, height px
 Unit = tuple[int, Rect]  # (view, rect)
 Draw = Callable[[int, Rect], None]  # draw(view, rect): clear rect and draw that view's pass into it
+
+
+@dataclass
+class PassStats:
+    """Counters of the planning path's work since the renderer was made (or :meth:`reset`)."""
+
+    views: int = 0  # views that reached the planning path (a camera inside an obstacle does not)
+    rasterised: int = 0  # views that got at least one scissored pass (the others were culled)
+    passes: int = 0  # scissored passes: each a clear, a map draw where cells may occlude, an actor draw, a read
+    map_draws: int = 0  # passes that drew map cells
+    pixels: int = 0  # pixels inside the passes' rectangles
+    plan_seconds: float = 0.0  # CPU culling and pass planning (numpy), before the first GL draw
+    draw_seconds: float = 0.0  # the passes: GL calls, the driver's rasterising, read-backs, bincounts
+
+    def add(self, views: int, rasterised: int, units: Sequence[Unit], map_draws: int, plan_seconds: float,
+            draw_seconds: float) -> None:
+        """Count one batch: ``views`` asked, ``rasterised`` drawn in the passes ``units``."""
+        self.views += views
+        self.rasterised += rasterised
+        self.passes += len(units)
+        self.map_draws += map_draws
+        self.pixels += sum(r[2] * r[3] for _, r in units)
+        self.plan_seconds += plan_seconds
+        self.draw_seconds += draw_seconds
+
+    def reset(self) -> None:
+        """Zero every counter."""
+        for name, value in asdict(self).items():
+            setattr(self, name, type(value)())
 
 
 class Readback:

@@ -33,6 +33,7 @@ change hands; a map face genuinely in front (1 cm is plenty) still hides the act
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import replace
 
 import moderngl
@@ -46,7 +47,7 @@ from .culling import cull_views, hidden_actors, occluder_boxes, relevant_cells, 
 from .images import ImagePainter
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
-from .reduce import Readback, reduce_compute
+from .reduce import PassStats, Readback, reduce_compute
 from .targets import _Target, _ViewTable
 
 __all__ = ["Renderer", "shader_source", "shader_digest", "SHADER_FILES", "REDUCTIONS", "ACTOR_COLORS",
@@ -105,6 +106,7 @@ class Renderer:
         self._objects: list = []
         self._targets: dict[tuple[int, int], _Target] = {}
         self._readback = Readback()
+        self.stats = PassStats()  # what the planning path drew (reduce.PassStats)
         self._gl: GLContext | None = create_context(backend)
         self.ctx = self._gl.ctx
         try:
@@ -325,6 +327,7 @@ class Renderer:
         return out
 
     def _counts_fast(self, camera: Camera, mvp: np.ndarray, poses: np.ndarray, t: int) -> np.ndarray:
+        started = time.perf_counter()
         size = camera.render_size
         out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
         cull = cull_views(mvp, self.geometry.actor_corners[t], size, camera.near)
@@ -340,6 +343,7 @@ class Renderer:
             shown[cand] &= ~hidden
         idx = np.flatnonzero(shown.any(axis=1))
         if not len(idx):
+            self.stats.add(len(poses), 0, (), 0, time.perf_counter() - started, 0.0)
             return out
         target = self._target(size)
         w, h = size
@@ -373,6 +377,7 @@ class Renderer:
         # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
         # pixels can count; hidden actors' pixels are provably zero).
         units = scissor_units(cull.actor_rects[idx], shown[idx])
+        drawing = time.perf_counter()
         target.fbo.use()
 
         def draw(k: int, rect: tuple[int, int, int, int]) -> None:
@@ -385,6 +390,8 @@ class Renderer:
             counts = self._readback(target.fbo, len(idx), self.n_faces + 1, units, draw)
         self.ctx.scissor = None
         out[idx] = counts[:, 1:]
+        map_draws = 0 if count is None else int(np.count_nonzero(count[[k for k, _ in units]]))
+        self.stats.add(len(poses), len(idx), units, map_draws, drawing - started, time.perf_counter() - drawing)
         return out
 
     def _draw_view(self, target: _Target, k: int, rect, first, count, t: int) -> None:
