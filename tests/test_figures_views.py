@@ -92,3 +92,29 @@ def test_trajectory_views_shows_each_robots_own_view_at_each_time_and_marks_wher
         marks = marker_lines(plan_ax, V._MARKS[j])
         robots = {tuple(ln.get_xydata()[0]) for ln in marks[:n]}
         assert robots == {tuple(np.asarray(p)[t, :2]) for p in poses}, t
+
+
+def test_write_frames_draws_each_frame_once_in_order_and_grabs_it_after():
+    import matplotlib.pyplot as plt
+
+    from greedy_perspectives.figures.canvas import write_frames
+
+    events: list[tuple[str, object]] = []
+
+    class Writer:  # matplotlib's manual-writer protocol: saving(fig, path, dpi), grab_frame()
+        def saving(self, fig, path, dpi):
+            import contextlib
+
+            events.append(("saving", (path, dpi)))
+            return contextlib.nullcontext()
+
+        def grab_frame(self):
+            events.append(("grab", None))
+
+    fig = plt.figure()
+    try:
+        write_frames(fig, lambda t: events.append(("draw", t)), 3, Writer(), "out.gif", 80)
+    finally:
+        plt.close(fig)
+    assert events == [("saving", ("out.gif", 80)), ("draw", 0), ("grab", None), ("draw", 1), ("grab", None),
+                      ("draw", 2), ("grab", None)]

@@ -1,4 +1,5 @@
-"""Shared figure plumbing: the headless Agg backend, atomic PNG saving, panel grids and styles.
+"""Shared figure plumbing: the headless Agg backend, atomic PNG saving, animation frames, panel
+grids and styles.
 
 Importing this module selects matplotlib's Agg backend (no display needed). Colours come from
 :mod:`greedy_perspectives.render.palette`, the renderer's palette, so an actor has the same colour
@@ -9,7 +10,9 @@ from __future__ import annotations
 
 import io
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -22,8 +25,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from ..files import write_bytes_atomic  # noqa: E402
 from ..render.palette import ACTOR_HEX, ROBOT_HEX, actor_hex  # noqa: E402
 
-__all__ = ["ACTOR_COLORS", "ROBOT_COLORS", "PLANNER_STYLE", "Color", "save", "robot_color", "actor_color",
-           "panel_grid", "not_run", "label"]
+__all__ = ["ACTOR_COLORS", "ROBOT_COLORS", "PLANNER_STYLE", "Color", "save", "write_frames", "robot_color",
+           "actor_color", "panel_grid", "not_run", "label"]
 
 #: A matplotlib colour: ``"#rrggbb"`` or an RGBA tuple in 0..1.
 Color = str | tuple[float, float, float, float]
@@ -49,6 +52,21 @@ def save(fig: Figure, path: str | os.PathLike, dpi: int = 130) -> Path:
     plt.close(fig)
     write_bytes_atomic(path, buf.getvalue())
     return Path(path)
+
+
+def write_frames(fig: Figure, draw: Callable[[int], object], frames: int, writer: Any,
+                 path: str | os.PathLike, dpi: int) -> None:
+    """Draw frames ``0 .. frames - 1`` of ``fig`` with ``draw(t)`` and hand each to ``writer`` (a
+    matplotlib ``PillowWriter`` or ``FFMpegWriter``), which writes ``path`` at ``dpi``.
+
+    The same frames as ``FuncAnimation(fig, draw, frames).save(path, writer, dpi)``, in half the
+    time: under Agg, ``FuncAnimation`` draws the whole figure once after each frame
+    (``draw_idle`` draws at once) and the writer draws it again to grab it; here only the writer
+    draws (and no extra frame 0 is drawn first)."""
+    with matplotlib.rc_context({"savefig.bbox": None}), writer.saving(fig, os.fspath(path), dpi):
+        for t in range(frames):
+            draw(t)
+            writer.grab_frame()
 
 
 def actor_color(actor: int) -> str:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -19,7 +20,7 @@ from matplotlib.figure import Figure
 
 from ..files import write_bytes_atomic
 from ..scenario import Camera, Scenario
-from .canvas import actor_color, label, not_run, plt, robot_color, save
+from .canvas import actor_color, label, not_run, plt, robot_color, save, write_frames
 from .maps import (
     MARKERS,
     draw_actor_ends,
@@ -198,15 +199,16 @@ def _animation_key(fig: Figure, scenario: Scenario, names: list[str]) -> None:
                bbox_to_anchor=(0.5, 0.0))
 
 
-def _save_gif(anim: Any, fig: Figure, path: Path, fps: float, dpi: int) -> None:
-    """Write ``anim`` as a GIF to a temporary file beside ``path``, then atomically to ``path``."""
+def _save_gif(fig: Figure, draw: Callable[[int], object], frames: int, path: Path, fps: float, dpi: int) -> None:
+    """Write the ``frames`` frames ``draw(t)`` makes of ``fig`` as a GIF to a temporary file beside
+    ``path``, then atomically to ``path``."""
     from matplotlib.animation import PillowWriter
 
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=".gif", dir=path.parent)
     os.close(fd)
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=dpi)  # type: ignore[arg-type]  # a float works
+        write_frames(fig, draw, frames, PillowWriter(fps=fps), tmp, dpi)  # type: ignore[arg-type]  # a float works
         plt.close(fig)
         write_bytes_atomic(path, Path(tmp).read_bytes())
     finally:
@@ -224,8 +226,6 @@ def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list[Ca
     array x, y, z, yaw per robot; ``names``: the robots' names (default ``robot 0``, ...), above
     each view and in the legend below (actors, robots, the markers of :data:`~.maps.MARKERS`).
     Each frame's title says the step and its time. Returns ``path``."""
-    from matplotlib.animation import FuncAnimation
-
     n = len(poses)
     names = names or [f"robot {i}" for i in range(n)]
     view_size = view_size or ((200, 150) if n <= 4 else (128, 96))
@@ -241,7 +241,6 @@ def plan_animation(scenario: Scenario, poses: list[np.ndarray], cameras: list[Ca
             im.set_data(img)
         return ims
 
-    anim = FuncAnimation(fig, frame, frames=scenario.horizon, blit=False)
     path = Path(path)
-    _save_gif(anim, fig, path, fps, dpi)
+    _save_gif(fig, frame, scenario.horizon, path, fps, dpi)
     return path

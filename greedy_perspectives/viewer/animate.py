@@ -164,9 +164,9 @@ def _write(run: Run, out: Path, suffix: str, fps: float, view_size: tuple[int, i
     """:func:`write_animation` with its oracle."""
     import matplotlib
     import matplotlib.pyplot as plt
-    from matplotlib.animation import FFMpegWriter, FuncAnimation, PillowWriter
+    from matplotlib.animation import FFMpegWriter, PillowWriter
 
-    from ..figures.canvas import label
+    from ..figures.canvas import label, write_frames
     from ..files import write_bytes_atomic
     from .scene import run_densities
 
@@ -189,7 +189,6 @@ def _write(run: Run, out: Path, suffix: str, fps: float, view_size: tuple[int, i
             a.set_title(f"{run.names[i]}: {rewards[i, t]:.0f}", fontsize=7, pad=2)
         return ims
 
-    anim = FuncAnimation(fig, frame, frames=run.horizon, blit=False)
     out.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(suffix=suffix, dir=out.parent)
     os.close(fd)
@@ -200,7 +199,7 @@ def _write(run: Run, out: Path, suffix: str, fps: float, view_size: tuple[int, i
                            "-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2:color=white", "-pix_fmt", "yuv420p"])
                        if suffix == ".mp4" else PillowWriter(fps=fps))  # type: ignore[arg-type]
         with matplotlib.rc_context({"animation.ffmpeg_path": ffmpeg_exe() or "ffmpeg"}):
-            anim.save(tmp, writer=writer, dpi=dpi)
+            write_frames(fig, frame, run.horizon, writer, tmp, dpi)
         write_bytes_atomic(out, Path(tmp).read_bytes())
     finally:
         plt.close(fig)
