@@ -42,3 +42,23 @@ def test_study_command_never_beats_the_optimum_and_writes_its_files(tmp_path):
         assert row["instances"] == 2 and row["min"] <= row["mean"] <= 1 + 1e-12 and 0 <= row["optimal"] <= 1
     assert "| sequential | exact | 2 |" in r.output and (out / "table.md").read_text() in r.output
     assert (out / "histogram.png").stat().st_size > 0 and (out / "worst.png").stat().st_size > 0
+
+
+def test_two_worker_processes_give_the_same_rows_order_and_worst_instance():
+    import pytest
+
+    from greedy_perspectives.runs.study_exact import exact_study
+
+    seen: dict[int, list[int]] = {1: [], 2: []}
+    res = {w: exact_study(6, seed=2, workers=w, progress=lambda i, n, row, w=w: seen[w].append(row["index"]))
+           for w in (1, 2)}
+
+    def rows(r):
+        return [{k: v for k, v in row.items() if k != "exact_seconds"} for row in r.instances]
+
+    assert rows(res[1]) == rows(res[2]) and [row["index"] for row in res[2].instances] == list(range(6))
+    assert seen[1] == seen[2] == list(range(6))  # progress in instance order
+    (sc1, seq1, ex1), (sc2, seq2, ex2) = res[1].worst, res[2].worst
+    assert sc1.name == sc2.name and seq1.objective == seq2.objective and ex1.objective == ex2.objective
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        exact_study(2, workers=0)

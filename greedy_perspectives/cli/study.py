@@ -16,6 +16,7 @@ section ``reproduce`` writes too; runs into ``OUT/altitude``, prints the section
 
 from __future__ import annotations
 
+import os
 import sys
 from typing import Any
 
@@ -54,7 +55,8 @@ def study() -> None:
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of the instance generator.")
 @click.option("--out", type=click.Path(file_okay=False), default="exact-study", show_default=True,
               help="Folder for study.json, table.md, histogram.png and worst.png.")
-def exact_cmd(instances: int, seed: int, out: str) -> None:
+@click.option("--workers", type=click.IntRange(min=1), default=None, help="Worker processes (default: CPU count).")
+def exact_cmd(instances: int, seed: int, out: str, workers: int | None) -> None:
     """Sequential, round robin and nocol against the exact joint optimum (planner: exact)."""
 
     def progress(i: int, n: int, row: dict[str, Any]) -> None:
@@ -62,7 +64,7 @@ def exact_cmd(instances: int, seed: int, out: str) -> None:
         log.info(f"instance {i + 1}/{n}: T={row['horizon']} actors={row['actors']} "
                  f"sequential/exact {o['sequential'] / o['exact']:.4f} joint states {row['joint_states']:,}")
 
-    res = write_exact_study(out, instances, seed, progress, force=True)
+    res = write_exact_study(out, instances, seed, progress, force=True, workers=workers or os.cpu_count() or 1)
     click.echo(table_markdown(res["summary"]), nl=False)
 
 

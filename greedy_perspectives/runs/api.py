@@ -210,16 +210,17 @@ def _receding_section(out: PathLike, names: list[str] | None, ks: Sequence[int] 
     log.info(f"receding study: {len(rec['studies'])} scenarios, {rec['seconds']:.0f} s")
 
 
-def _exact_section(out: PathLike, say: Callable[[str], None]) -> None:
+def _exact_section(out: PathLike, say: Callable[[str], None], workers: int | None = None) -> None:
     """The exact-optimum study of the report (:func:`~.study_exact.write_exact_study`, resumable)
-    into ``out/exact``, with a progress line every 10 instances."""
+    into ``out/exact``, in ``workers`` processes (default: the CPU count, as the sweep), with a
+    progress line every 10 instances."""
     from .study_exact import REPORT_INSTANCES, write_exact_study
 
     def progress(i: int, n: int, row: dict[str, Any]) -> None:
         if (i + 1) % 10 == 0 or i + 1 == n:
             say(f"exact study: {i + 1}/{n} instances")
 
-    res = write_exact_study(Path(out) / "exact", REPORT_INSTANCES, 0, progress)
+    res = write_exact_study(Path(out) / "exact", REPORT_INSTANCES, 0, progress, workers=workers or os.cpu_count() or 1)
     say(f"exact study: {len(res['instances'])} instances, {res['seconds']:.1f} s")
 
 
@@ -268,7 +269,7 @@ def reproduce(only: Sequence[str] | None = None, starts: str | Sequence[int] = "
                  f"{len(alt.failed)} failed, {alt.seconds:.0f} s")
         report.failed.extend(alt.failed)  # a failed altitude run fails the command too
     if exact:
-        _exact_section(out, log.info)
+        _exact_section(out, log.info, workers)
     if receding:
         _receding_section(out, names, ks, workers=workers, cache_dir=cache_dir, backend=backend, figures=figures,
                           force=force)

@@ -19,8 +19,10 @@ A ratio counts as optimal when it is >= 1 - 1e-9.
 
 from __future__ import annotations
 
+import multiprocessing
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -103,29 +105,54 @@ def _plan_instance(sc: S.Scenario) -> dict[str, PlanResult]:
                 "exact-nocol": plan("exact", sc, oracle, constraints=False)}
 
 
+def _study_row(job: tuple[int, int, str]) -> tuple[dict[str, Any], tuple[S.Scenario, PlanResult, PlanResult]]:
+    """Instance ``index`` of ``job = (seed, index, folder)`` planned by every planner: its row of
+    the study and ``(scenario, sequential, exact)`` (in a worker process when there are two)."""
+    seed, i, folder = job
+    sc = random_instance(seed, i, folder)
+    res = _plan_instance(sc)
+    row = {"index": i, "horizon": sc.horizon, "actors": len(sc.actors),
+           "obstacles": int((sc.world.height_map > 0).sum()),
+           "objective": {k: r.objective for k, r in res.items()},
+           "joint_states": res["exact"].info["joint_states"],
+           "exact_seconds": res["exact"].timings["total"]}
+    return row, (sc, res["sequential"], res["exact"])
+
+
 def exact_study(instances: int = 100, seed: int = 0,
-                progress: Callable[[int, int, dict[str, Any]], None] | None = None) -> StudyResult:
+                progress: Callable[[int, int, dict[str, Any]], None] | None = None,
+                workers: int = 1) -> StudyResult:
     """Plan ``instances`` random instances (module doc) with every planner; ``progress(i, n, row)``
-    after each."""
+    after each, in instance order. ``workers`` > 1 plans them in that many processes (spawned,
+    so no GL state is inherited); every instance is a pure function of ``(seed, index)`` and gets
+    its own in-memory oracle, so the rows, their order and the worst instance are the same for any
+    number of workers (the per-instance ``exact_seconds`` apart)."""
     if instances < 1:
         raise ValueError(f"instances must be >= 1, got {instances}")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
     out = StudyResult()
     worst = np.inf
     with tempfile.TemporaryDirectory(prefix="exact-study-") as folder:
-        for i in range(instances):
-            sc = random_instance(seed, i, folder)
-            res = _plan_instance(sc)
-            row = {"index": i, "horizon": sc.horizon, "actors": len(sc.actors),
-                   "obstacles": int((sc.world.height_map > 0).sum()),
-                   "objective": {k: r.objective for k, r in res.items()},
-                   "joint_states": res["exact"].info["joint_states"],
-                   "exact_seconds": res["exact"].timings["total"]}
-            out.instances.append(row)
-            q = res["sequential"].objective / res["exact"].objective
-            if q < worst:
-                worst, out.worst = q, (sc, res["sequential"], res["exact"])
-            if progress is not None:
-                progress(i, instances, row)
+        jobs = [(seed, i, folder) for i in range(instances)]
+        n_proc = min(workers, instances)
+        if n_proc > 1:
+            pool = ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"))
+            rows: Iterable[tuple[dict[str, Any], tuple[S.Scenario, PlanResult, PlanResult]]] = pool.map(
+                _study_row, jobs, chunksize=4)
+        else:
+            pool, rows = None, map(_study_row, jobs)
+        try:
+            for i, (row, (sc, seq, ex)) in enumerate(rows):
+                out.instances.append(row)
+                q = seq.objective / ex.objective
+                if q < worst:  # the first of equal worst ratios, in instance order
+                    worst, out.worst = q, (sc, seq, ex)
+                if progress is not None:
+                    progress(i, instances, row)
+        finally:
+            if pool is not None:
+                pool.shutdown(cancel_futures=True)
     return out
 
 
@@ -139,9 +166,10 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
 
 def write_exact_study(folder: str | Path, instances: int = REPORT_INSTANCES, seed: int = 0,
                       progress: Callable[[int, int, dict[str, Any]], None] | None = None,
-                      force: bool = False) -> dict[str, Any]:
+                      force: bool = False, workers: int = 1) -> dict[str, Any]:
     """Run :func:`exact_study` and write ``study.json`` (seed, summary, every instance, seconds),
     ``table.md``, ``histogram.png`` and ``worst.png`` into ``folder``; returns the JSON object.
+    ``workers``: processes planning the instances (:func:`exact_study`).
     Resumable: a ``study.json`` there of the same ``instances`` and ``seed`` is returned as it is
     (unless ``force``)."""
     import json
@@ -160,7 +188,7 @@ def write_exact_study(folder: str | Path, instances: int = REPORT_INSTANCES, see
         except (OSError, ValueError):
             pass  # unreadable: run it again
     t0 = time.perf_counter()
-    res = exact_study(instances, seed, progress)
+    res = exact_study(instances, seed, progress, workers=workers)
     folder.mkdir(parents=True, exist_ok=True)
     rows = res.summary()
     write_bytes_atomic(folder / "table.md", table_markdown(rows).encode())
