@@ -106,3 +106,34 @@ def test_birdseye_shows_the_height_map_the_actors_and_every_robots_path(split):
     last = result.robots[-1].poses[-1]
     assert np.allclose(tip, last[:2] + 0.9 * np.array([-np.sin(7.17), np.cos(7.17)]), atol=1e-6)
     F.canvas.plt.close(fig)
+
+
+def test_blocked_cells_are_one_hatched_patch_that_looks_like_one_patch_per_cell():
+    import io
+
+    from matplotlib.collections import PatchCollection
+    from matplotlib.patches import Rectangle
+
+    from greedy_perspectives.figures.canvas import plt
+    from greedy_perspectives.figures.maps import _blocked_patch
+
+    blocked = np.zeros((6, 5), dtype=bool)
+    blocked[1:3, 1] = blocked[4, 2:5] = blocked[0, 4] = True  # adjacent and lone cells
+
+    def pixels(add) -> np.ndarray:
+        fig = plt.figure(figsize=(3, 3))
+        ax = fig.add_axes((0.1, 0.1, 0.8, 0.8))
+        ax.set_xlim(0, 12)
+        ax.set_ylim(0, 10)
+        add(ax)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="rgba", dpi=80)
+        plt.close(fig)
+        return np.frombuffer(buf.getvalue(), dtype=np.uint8)
+
+    cells = [Rectangle((i * 2.0, j * 2.0), 2.0, 2.0) for i, j in zip(*np.nonzero(blocked))]
+    per_cell = pixels(lambda ax: ax.add_collection(
+        PatchCollection(cells, facecolor="none", edgecolor="#bbbbbb", hatch="////", lw=0)))
+    one = pixels(lambda ax: ax.add_patch(_blocked_patch(blocked, 2.0)))
+    assert len(_blocked_patch(blocked, 2.0).get_path().vertices) == 5 * int(blocked.sum())
+    assert np.array_equal(per_cell, one) and (one != 255).any()  # the hatch is drawn, the same pixels

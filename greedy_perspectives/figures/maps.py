@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -61,6 +62,20 @@ def draw_actor_ends(ax: Axes, scenario: Scenario, alpha: float = 1.0) -> None:
         ax.plot(tr[-1, 0], tr[-1, 1], MARKERS["actor_end"], color=c, ms=7, mec="k", mew=0.6, alpha=alpha, zorder=6)
 
 
+def _blocked_patch(blocked: np.ndarray, g: float) -> Any:
+    """The cells ``blocked (nx, ny) bool`` as one hatched patch of ``g``-metre squares: one path,
+    so Agg hatches it once (a collection of one patch per cell hatched each cell on its own, about
+    a tenth of a second per frame of an animation on Forest)."""
+    from matplotlib.patches import PathPatch
+    from matplotlib.path import Path as MplPath
+
+    ij = np.argwhere(blocked).astype(np.float64) * g  # (n, 2) lower-left corners, m
+    square = np.array([[0.0, 0.0], [g, 0.0], [g, g], [0.0, g], [0.0, 0.0]])
+    verts = (ij[:, None, :] + square[None]).reshape(-1, 2)
+    codes = np.tile([MplPath.MOVETO, MplPath.LINETO, MplPath.LINETO, MplPath.LINETO, MplPath.CLOSEPOLY], len(ij))
+    return PathPatch(MplPath(verts, codes), facecolor="none", edgecolor="#bbbbbb", hatch="////", lw=0)
+
+
 def draw_map(ax: Axes, scenario: Scenario) -> None:
     """The height map on ``ax`` (x right, y up, metres), hatched cells blocking the flight altitude."""
     w = scenario.world
@@ -71,11 +86,7 @@ def draw_map(ax: Axes, scenario: Scenario) -> None:
     ax.imshow(hm.T, origin="lower", extent=(0, nx * g, 0, ny * g), cmap="Greys", vmin=0, vmax=top * 1.15,
               interpolation="nearest")
     if w.blocks_flight:
-        from matplotlib.collections import PatchCollection
-        from matplotlib.patches import Rectangle
-
-        cells = [Rectangle((i * g, j * g), g, g) for i, j in zip(*np.nonzero(w.blocked))]
-        ax.add_collection(PatchCollection(cells, facecolor="none", edgecolor="#bbbbbb", hatch="////", lw=0))
+        ax.add_patch(_blocked_patch(w.blocked, g))
     ax.set_xlim(0, nx * g)
     ax.set_ylim(0, ny * g)
     ax.set_aspect("equal")
