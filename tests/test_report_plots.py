@@ -84,3 +84,39 @@ def test_result_plots_show_the_run_files_numbers(tmp_path, split, monkeypatch):
     assert lines["Sequential (n=2)"].get_ydata().tolist() == [192.0, 206.0]  # mean R_v(t) over the two starts
     assert lines["Seq. w/o inter-robot"].get_ydata().tolist() == [180.0, 190.0]
     assert lines["Formation"].get_ydata().tolist() == [200.0, 200.0]
+
+
+def _hover_record(sc, **fields) -> dict:
+    """A paper-mode Sequential run of ``sc`` whose robots hover over their start cells."""
+    T, s = sc.horizon, sc.start_states(0)
+    g, z = sc.world.grid_size, sc.world.flight_altitude
+    trs = [{"name": r.name, "tilt": r.camera.tilt,
+            "poses": [[(s[i, 0] + 0.5) * g, (s[i, 1] + 0.5) * g, z, 0.0]] * T} for i, r in enumerate(sc.robots)]
+    return record(scenario=sc.name, trajectories=trs, **fields)
+
+
+def test_animations_drawn_in_worker_processes_are_the_files_drawn_here(tmp_path, scenarios):
+    split, corridor = scenarios("split"), scenarios("corridor")
+    broken = _hover_record(corridor)
+    broken["trajectories"][0]["poses"] = [[1.0, 2.0]]  # fails inside the worker
+    runs = [_hover_record(split), broken]
+    both = {"split_gif", "corridor_gif"}
+    said: list[str] = []
+    rr = Rerenderer()
+    try:
+        scs = {"split": split, "corridor": corridor}
+        pooled = make_figures(tmp_path / "pool", ReportData(runs), scs, rr, {}, said.append, only=both, workers=2)
+        gl_from_workers = rr.gl_info
+        here = make_figures(tmp_path / "here", ReportData(runs), scs, rr, {}, lambda _: None,
+                            only={"split_gif"}, workers=1)
+    finally:
+        rr.close()
+    assert list(pooled) == ["split_gif", "corridor_gif"]  # the figures' order
+    assert pooled["split_gif"] == here["split_gif"] == "figures/split_sequential.gif"
+    assert pooled["corridor_gif"].startswith("failed: IndexError: ") and "corridor" not in pooled["split_gif"]
+    assert said == [f"figure {k}: {v}" for k, v in pooled.items()]
+    gif = (tmp_path / "pool" / pooled["split_gif"]).read_bytes()
+    assert gif == (tmp_path / "here" / here["split_gif"]).read_bytes()
+    with Image.open(tmp_path / "pool" / pooled["split_gif"]) as im:
+        assert im.n_frames == split.horizon
+    assert gl_from_workers is not None  # the header's GL line, although only workers drew the animations

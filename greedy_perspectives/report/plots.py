@@ -117,15 +117,37 @@ def _split_trajectory(x: _Inputs) -> Path | None:
                                 title=f"Split: Sequential plan, start {rec['start']} (paper mode)")
 
 
-def _animation(x: _Inputs, s: str) -> Path | None:
-    """The animation of the first paper-mode Sequential run of scenario ``s``."""
+def _animation_job(x: _Inputs, s: str) -> tuple[Any, ...] | None:
+    """What :func:`_draw_animation` needs to draw scenario ``s``'s animation (the first paper-mode
+    Sequential run), or None without such a run: plain data, so a worker process can draw it."""
     rec = first_start(x.data, s)
     if rec is None:
         return None
     sc = x.scenarios[s]
     poses, cams, names = plan_inputs(rec, sc)
-    return x.F.plan_animation(sc, poses, cams, x.rr.views(sc), x.fig_dir / f"{s}_sequential.gif",
-                              title=f"{s.capitalize()}: Sequential, start {rec['start']} (paper mode)", names=names)
+    return (sc, poses, cams, names, str(x.fig_dir / f"{s}_sequential.gif"),
+            f"{s.capitalize()}: Sequential, start {rec['start']} (paper mode)", x.rr.backend)
+
+
+def _draw_animation(job: tuple[Any, ...], views: Any = None) -> Path:
+    """Draw one :func:`_animation_job`, with ``views`` (an ImageSource), or else with plain views
+    of a memory-only oracle of its own (in a worker process: no GL state crosses processes)."""
+    from .. import figures as F
+
+    sc, poses, cams, names, path, title, backend = job
+    if views is not None:
+        return F.plan_animation(sc, poses, cams, views, path, title=title, names=names)
+    rr = Rerenderer(backend)
+    try:
+        return F.plan_animation(sc, poses, cams, rr.views(sc), path, title=title, names=names)
+    finally:
+        rr.close()
+
+
+def _animation(x: _Inputs, s: str) -> Path | None:
+    """The animation of the first paper-mode Sequential run of scenario ``s``, drawn here."""
+    job = _animation_job(x, s)
+    return None if job is None else _draw_animation(job, x.rr.views(x.scenarios[s]))
 
 
 def _figures(scenarios: dict[str, Scenario]) -> list[tuple[str, Callable[[_Inputs], Path | None]]]:
@@ -140,24 +162,82 @@ def _figures(scenarios: dict[str, Scenario]) -> list[tuple[str, Callable[[_Input
 
 def make_figures(out: Path, data: ReportData, scenarios: dict[str, Scenario], renderers: Rerenderer,
                  traj: dict[str, dict[str, Any]], progress: Callable[[str], None],
-                 only: set[str] | None = None) -> dict[str, str]:
+                 only: set[str] | None = None, workers: int | None = None) -> dict[str, str]:
     """Every figure (or those named in ``only``) under ``<out>/figures``; returns name -> path
     relative to ``out`` ("/"-separated), or name -> "failed: ..." / "not run". ``traj``: the
-    :func:`~.rerender.split_views` results by mode (captions of the trajectory figure)."""
+    :func:`~.rerender.split_views` results by mode (captions of the trajectory figure).
+
+    Two animations or more (the slowest figures: about 10-20 s each) are drawn in ``workers``
+    processes (default: up to 2, as the CPUs allow) while this one makes the other figures; the
+    files are the same as drawn here. The names come back in the figures' order; a progress line
+    goes out as each figure is done (the animations, last in that order, as they are collected)."""
     from .. import figures as F
 
     fig_dir = out / "figures"
     fig_dir.mkdir(parents=True, exist_ok=True)
     x = _Inputs(fig_dir, data, scenarios, renderers, traj, F)
+    todo = [(name, fn) for name, fn in _figures(scenarios) if only is None or name in only]
+    gifs = [name for name, _ in todo if name.endswith("_gif")]
+    n_proc = min(len(gifs), workers or min(2, os.cpu_count() or 1))
+    pool = _AnimationPool(x, gifs, n_proc) if n_proc > 1 and len(gifs) > 1 else None
     made: dict[str, str] = {}
-    for name, fn in _figures(scenarios):
-        if only is not None and name not in only:
-            continue
-        try:
-            p = fn(x)
-            made[name] = NOT_RUN if p is None else os.path.relpath(p, out).replace(os.sep, "/")
-        except Exception as exc:  # a broken figure must not lose the report
-            made[name] = f"failed: {type(exc).__name__}: {exc}"
-        if made[name] != NOT_RUN:  # a line per figure written (or failed), none for those without runs
-            progress(f"figure {name}: {made[name]}")
-    return made
+
+    def done(name: str, what: str) -> None:
+        made[name] = what
+        if what != NOT_RUN:  # a line per figure written (or failed), none for those without runs
+            progress(f"figure {name}: {what}")
+
+    try:
+        for name, fn in todo:
+            if pool is None or name not in gifs:
+                done(name, _made(out, partial(fn, x)))
+        if pool is not None:
+            for name in gifs:
+                done(name, pool.result(name, out))
+            if renderers.gl_info is None and pool.futures:  # the header names the GL renderer
+                renderers.note_gl(scenarios[next(iter(pool.futures)).removesuffix("_gif")])
+    finally:
+        if pool is not None:
+            pool.close()
+    return {name: made[name] for name, _ in todo}
+
+
+def _made(out: Path, make: Callable[[], Path | None]) -> str:
+    """``make()``'s path relative to ``out``, NOT_RUN for None, or ``"failed: <error>"`` (a broken
+    figure must not lose the report)."""
+    try:
+        p = make()
+        return NOT_RUN if p is None else os.path.relpath(p, out).replace(os.sep, "/")
+    except Exception as exc:
+        return f"failed: {type(exc).__name__}: {exc}"
+
+
+class _AnimationPool:
+    """The animations ``gifs`` of a report drawn in ``n_proc`` spawned worker processes."""
+
+    def __init__(self, x: _Inputs, gifs: list[str], n_proc: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.futures: dict[str, Any] = {}
+        self.skipped: dict[str, str] = {}
+        self.pool = ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"))
+        for name in gifs:
+            try:
+                job = _animation_job(x, name.removesuffix("_gif"))
+            except Exception as exc:
+                self.skipped[name] = f"failed: {type(exc).__name__}: {exc}"
+                continue
+            if job is None:
+                self.skipped[name] = NOT_RUN
+            else:
+                self.futures[name] = self.pool.submit(_draw_animation, job)
+
+    def result(self, name: str, out: Path) -> str:
+        """Animation ``name``'s :func:`_made` string, waiting for its worker."""
+        if name in self.skipped:
+            return self.skipped[name]
+        return _made(out, self.futures[name].result)
+
+    def close(self) -> None:
+        self.pool.shutdown(cancel_futures=True)
