@@ -65,7 +65,9 @@ def draw_actor_ends(ax: Axes, scenario: Scenario, alpha: float = 1.0) -> None:
 def _blocked_patch(blocked: np.ndarray, g: float) -> Any:
     """The cells ``blocked (nx, ny) bool`` as one hatched patch of ``g``-metre squares: one path,
     so Agg hatches it once (a collection of one patch per cell hatched each cell on its own, about
-    a tenth of a second per frame of an animation on Forest)."""
+    a tenth of a second per frame of an animation on Forest). It looks the same; the antialiased
+    pixels on the edge of a hatched area can differ slightly (the report's scenario maps: 741 of
+    1.6 million pixels)."""
     from matplotlib.patches import PathPatch
     from matplotlib.path import Path as MplPath
 

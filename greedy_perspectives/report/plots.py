@@ -194,8 +194,8 @@ def make_figures(out: Path, data: ReportData, scenarios: dict[str, Scenario], re
         if pool is not None:
             for name in gifs:
                 done(name, pool.result(name, out))
-            if renderers.gl_info is None and pool.futures:  # the header names the GL renderer
-                renderers.note_gl(scenarios[next(iter(pool.futures)).removesuffix("_gif")])
+            if renderers.gl_info is None and pool.drawn:  # the header names the GL renderer
+                renderers.note_gl(scenarios[pool.drawn[0].removesuffix("_gif")])
     finally:
         if pool is not None:
             pool.close()
@@ -212,16 +212,21 @@ def _made(out: Path, make: Callable[[], Path | None]) -> str:
         return f"failed: {type(exc).__name__}: {exc}"
 
 
+def _given(path: Path) -> Path:
+    """``path`` (a worker's drawn animation, handed to :func:`_made`)."""
+    return path
+
+
 class _AnimationPool:
-    """The animations ``gifs`` of a report drawn in ``n_proc`` spawned worker processes."""
+    """The animations ``gifs`` of a report drawn in up to ``n_proc`` worker processes at once
+    (:class:`~greedy_perspectives.procs.ProcessMap`: no GL state crosses processes, and a script
+    calling ``write_report`` is never run again in them)."""
 
     def __init__(self, x: _Inputs, gifs: list[str], n_proc: int):
-        import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
+        from ..procs import ProcessMap
 
-        self.futures: dict[str, Any] = {}
         self.skipped: dict[str, str] = {}
-        self.pool = ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"))
+        jobs: dict[str, tuple[Any, ...]] = {}
         for name in gifs:
             try:
                 job = _animation_job(x, name.removesuffix("_gif"))
@@ -231,13 +236,22 @@ class _AnimationPool:
             if job is None:
                 self.skipped[name] = NOT_RUN
             else:
-                self.futures[name] = self.pool.submit(_draw_animation, job)
+                jobs[name] = job
+        self.drawn = list(jobs)  # names being drawn, in order
+        self._map = ProcessMap("greedy_perspectives.report.plots:_draw_animation", list(jobs.values()), n_proc)
+        self._outcomes = iter(self._map)
+        self._got: dict[str, str] = {}
 
     def result(self, name: str, out: Path) -> str:
-        """Animation ``name``'s :func:`_made` string, waiting for its worker."""
+        """Animation ``name``'s :func:`_made` string, waiting for its worker (asked in order)."""
         if name in self.skipped:
             return self.skipped[name]
-        return _made(out, self.futures[name].result)
+        while name not in self._got:
+            got = next(self._outcomes)
+            which = self.drawn[len(self._got)]
+            self._got[which] = (f"failed: {got.error}" if got.error is not None
+                                else _made(out, partial(_given, got.value)))
+        return self._got[name]
 
     def close(self) -> None:
-        self.pool.shutdown(cancel_futures=True)
+        self._map.close()

@@ -19,10 +19,8 @@ A ratio counts as optimal when it is >= 1 - 1e-9.
 
 from __future__ import annotations
 
-import multiprocessing
 import tempfile
 from collections.abc import Callable, Iterable
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -32,6 +30,7 @@ import numpy as np
 from .. import scenario as S
 from ..oracle import RewardOracle
 from ..planners import PlanResult, plan
+from ..procs import Outcome, ProcessMap
 
 __all__ = ["random_instance", "exact_study", "StudyResult", "COMPARISONS", "OPTIMAL_TOL", "write_exact_study",
            "table_markdown", "REPORT_INSTANCES"]
@@ -43,6 +42,8 @@ _CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.1}
 _N = 8  # map side, cells
 #: instances of the study ``reproduce`` runs for its REPORT.md section (the issue's ">= 100")
 REPORT_INSTANCES = 100
+#: instances per worker process (each starts by importing the package, about 1 s)
+_CHUNK = 10
 
 
 def random_instance(seed: int, index: int, folder: str | Path) -> S.Scenario:
@@ -123,10 +124,12 @@ def exact_study(instances: int = 100, seed: int = 0,
                 progress: Callable[[int, int, dict[str, Any]], None] | None = None,
                 workers: int = 1) -> StudyResult:
     """Plan ``instances`` random instances (module doc) with every planner; ``progress(i, n, row)``
-    after each, in instance order. ``workers`` > 1 plans them in that many processes (spawned,
-    so no GL state is inherited); every instance is a pure function of ``(seed, index)`` and gets
-    its own in-memory oracle, so the rows, their order and the worst instance are the same for any
-    number of workers (the per-instance ``exact_seconds`` apart)."""
+    after each, in instance order. ``workers`` > 1 plans them in that many processes at a time
+    (:class:`~greedy_perspectives.procs.ProcessMap`: chunks of :data:`_CHUNK` instances, no GL
+    state inherited, the caller's ``__main__`` never run again). Every instance is a pure function
+    of ``(seed, index)`` and gets its own in-memory oracle, so the rows, their order and the worst
+    instance are the same for any number of workers (the per-instance ``exact_seconds`` apart); a
+    worker's failure is raised here as a ``RuntimeError`` naming the instance."""
     if instances < 1:
         raise ValueError(f"instances must be >= 1, got {instances}")
     if workers < 1:
@@ -137,11 +140,11 @@ def exact_study(instances: int = 100, seed: int = 0,
         jobs = [(seed, i, folder) for i in range(instances)]
         n_proc = min(workers, instances)
         if n_proc > 1:
-            pool = ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"))
-            rows: Iterable[tuple[dict[str, Any], tuple[S.Scenario, PlanResult, PlanResult]]] = pool.map(
-                _study_row, jobs, chunksize=4)
+            done = ProcessMap("greedy_perspectives.runs.study_exact:_study_row", jobs, n_proc, chunk=_CHUNK)
+            rows: Iterable[tuple[dict[str, Any], tuple[S.Scenario, PlanResult, PlanResult]]] = (
+                _value(o, i) for i, o in enumerate(done))
         else:
-            pool, rows = None, map(_study_row, jobs)
+            done, rows = None, map(_study_row, jobs)
         try:
             for i, (row, (sc, seq, ex)) in enumerate(rows):
                 out.instances.append(row)
@@ -151,9 +154,16 @@ def exact_study(instances: int = 100, seed: int = 0,
                 if progress is not None:
                     progress(i, instances, row)
         finally:
-            if pool is not None:
-                pool.shutdown(cancel_futures=True)
+            if done is not None:
+                done.close()
     return out
+
+
+def _value(outcome: Outcome, index: int) -> Any:
+    """A worker's result for instance ``index``, or its failure raised here."""
+    if outcome.error is not None:
+        raise RuntimeError(f"exact study, instance {index}: {outcome.error}")
+    return outcome.value
 
 
 def table_markdown(rows: list[dict[str, Any]]) -> str:

@@ -1,0 +1,46 @@
+"""procs.ProcessMap: jobs in ``python -c`` children, outcomes in job order, failures per job, and
+a caller's script without a main guard is never run again (multiprocessing's spawn would)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+
+import pytest
+
+from greedy_perspectives.procs import Outcome, ProcessMap
+
+
+def test_outcomes_come_back_in_job_order_with_each_failure_its_own():
+    jobs = [4.0, -1.0, 9.0, 16.0, 25.0]
+    with ProcessMap("math:sqrt", jobs, processes=2, chunk=2) as done:
+        got = list(done)
+    assert got[0] == Outcome(2.0) and got[2:] == [Outcome(3.0), Outcome(4.0), Outcome(5.0)]
+    assert got[1] == Outcome(error="ValueError: math domain error")  # the other jobs go on
+
+
+def test_a_child_that_dies_fails_every_job_of_its_chunk_with_its_exit_code():
+    with ProcessMap("os:_exit", [3, 0], processes=1, chunk=2) as done:
+        a, b = list(done)
+    assert a == b and a.error is not None and a.error.startswith("WorkerError: the worker process ended with code 3")
+
+
+def test_bad_sizes_are_refused():
+    with pytest.raises(ValueError, match="processes and chunk must be >= 1"):
+        ProcessMap("math:sqrt", [1.0], processes=0)
+
+
+def test_a_script_without_a_main_guard_runs_once(tmp_path):
+    marks = tmp_path / "marks.txt"
+    script = tmp_path / "script.py"
+    script.write_text(textwrap.dedent(f"""
+        from greedy_perspectives.procs import ProcessMap
+        with open({str(marks)!r}, "a") as f:
+            f.write("ran\\n")
+        print([o.value for o in ProcessMap("math:sqrt", [1.0, 4.0, 9.0], processes=2)])
+    """))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[1.0, 2.0, 3.0]"
+    assert marks.read_text() == "ran\n"  # spawn or forkserver children would have added a line each
