@@ -42,8 +42,9 @@ _CAM = {"focal": 2500, "width": 4000, "height": 3000, "render_scale": 0.1}
 _N = 8  # map side, cells
 #: instances of the study ``reproduce`` runs for its REPORT.md section (the issue's ">= 100")
 REPORT_INSTANCES = 100
-#: instances per worker process (each starts by importing the package, about 1 s)
-_CHUNK = 10
+#: instances per worker process (each starts by importing the package, about 1 s; 100 instances
+#: in two processes: 47.3 s with 10 a process, 42.8 s with 25, 66.2 s in one process before)
+_CHUNK = 25
 
 
 def random_instance(seed: int, index: int, folder: str | Path) -> S.Scenario:
