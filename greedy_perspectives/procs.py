@@ -46,6 +46,9 @@ def _child() -> None:
     """The child's program: ``(target "module:function", jobs)`` on stdin, outcomes on stdout."""
     import importlib
 
+    answer = os.fdopen(os.dup(1), "wb")  # the outcomes' channel; what the jobs print goes to stderr
+    os.dup2(2, 1)
+    sys.stdout = sys.stderr
     target, jobs = pickle.load(sys.stdin.buffer)
     module, name = target.split(":")
     fn = getattr(importlib.import_module(module), name)
@@ -55,7 +58,8 @@ def _child() -> None:
             out.append(Outcome(fn(job)))
         except Exception as exc:  # noqa: BLE001 - the job's outcome, told to the parent
             out.append(Outcome(error=f"{type(exc).__name__}: {exc}"))
-    sys.stdout.buffer.write(pickle.dumps(out))
+    answer.write(pickle.dumps(out))
+    answer.flush()
 
 
 def _run_chunk(target: str, jobs: Sequence[Any]) -> list[Outcome]:

@@ -20,6 +20,11 @@ def test_outcomes_come_back_in_job_order_with_each_failure_its_own():
     assert got[1] == Outcome(error="ValueError: math domain error")  # the other jobs go on
 
 
+def test_what_a_job_prints_does_not_spoil_the_answers():
+    with ProcessMap("builtins:print", ["to stdout"], processes=1) as done:
+        assert list(done) == [Outcome(None)]  # print's None, though the job wrote to stdout
+
+
 def test_a_child_that_dies_fails_every_job_of_its_chunk_with_its_exit_code():
     with ProcessMap("os:_exit", [3, 0], processes=1, chunk=2) as done:
         a, b = list(done)

@@ -37,7 +37,7 @@ from ..render.reduce import PassStats
 __all__ = ["pass_costs", "pass_model", "SIZE", "BIG_SIDE"]
 
 SIZE = (400, 300)  # px: the paper's camera at 1/10 scale, the renderer's target size
-BIG_SIDE = 60  # px: the side of the "typical pass" rectangle (Split's passes average 3,400 px)
+BIG_SIDE = 60  # px: the side of the "typical pass" rectangle (the paper scenarios: 2,300-5,300 px a pass)
 _REPEATS = 300  # passes per timed piece
 
 _VERT = "#version 330\nin vec3 in_pos;\nvoid main() { gl_Position = vec4(in_pos, 1.0); }\n"

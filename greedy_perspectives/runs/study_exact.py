@@ -141,7 +141,8 @@ def exact_study(instances: int = 100, seed: int = 0,
         jobs = [(seed, i, folder) for i in range(instances)]
         n_proc = min(workers, instances)
         if n_proc > 1:
-            done = ProcessMap("greedy_perspectives.runs.study_exact:_study_row", jobs, n_proc, chunk=_CHUNK)
+            chunk = max(1, min(_CHUNK, -(-instances // n_proc)))  # every process busy on a small study
+            done = ProcessMap("greedy_perspectives.runs.study_exact:_study_row", jobs, n_proc, chunk=chunk)
             rows: Iterable[tuple[dict[str, Any], tuple[S.Scenario, PlanResult, PlanResult]]] = (
                 _value(o, i) for i, o in enumerate(done))
         else:
