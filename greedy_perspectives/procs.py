@@ -1,4 +1,4 @@
-"""Independent jobs in child processes that never run the caller's ``__main__``.
+"""Child processes that never run the caller's ``__main__``.
 
 :class:`ProcessMap` runs ``target(job)`` for each job of a list in at most ``processes``
 ``python -c`` child processes at a time, one child per chunk of ``chunk`` consecutive jobs. The
@@ -11,6 +11,11 @@ module again, so a user's script without an ``if __name__ == "__main__":`` guard
 more in every child (the report's animations are drawn from ``write_report``, which scripts
 call); ``fork`` would copy this process's GL state. A ``python -c`` child imports only this
 package (as :mod:`~greedy_perspectives.oracle.pool`'s helper does).
+
+:func:`no_main_in_children` is the same guarantee for ``multiprocessing``'s spawn children (the
+sweep's and the receding study's worker pools): while it is open, ``__main__`` shows spawn
+neither a file nor a module name to import again, so their children start from the task
+functions' own modules alone (which is all they unpickle).
 
 Errors: an exception in ``target`` is that job's outcome (``error`` = ``"Type: message"``), and the
 other jobs go on; a child that dies without an answer fails every job of its chunk with its exit
@@ -25,11 +30,12 @@ import subprocess
 import sys
 from collections.abc import Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Outcome", "ProcessMap"]
+__all__ = ["Outcome", "ProcessMap", "no_main_in_children"]
 
 _CHILD = "from greedy_perspectives.procs import _child; _child()"
 
@@ -106,3 +112,28 @@ class ProcessMap:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+@contextmanager
+def no_main_in_children() -> Iterator[None]:
+    """While open, ``multiprocessing`` spawn and forkserver children do not import the caller's
+    ``__main__`` (its ``__file__`` is hidden and its ``__spec__`` is None; both are put back on
+    exit). Whatever the children run must live in importable modules, not in ``__main__``."""
+    main = sys.modules.get("__main__")
+    if main is None:
+        yield
+        return
+    missing = object()
+    saved = {name: getattr(main, name, missing) for name in ("__file__", "__spec__")}
+    try:
+        if saved["__file__"] is not missing:
+            del main.__file__
+        main.__spec__ = None
+        yield
+    finally:
+        for name, value in saved.items():
+            if value is missing:
+                if hasattr(main, name):
+                    delattr(main, name)
+            else:
+                setattr(main, name, value)

@@ -49,3 +49,31 @@ def test_a_script_without_a_main_guard_runs_once(tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[1.0, 2.0, 3.0]"
     assert marks.read_text() == "ran\n"  # spawn or forkserver children would have added a line each
+
+
+def test_no_main_in_children_hides_the_main_file_and_spec_and_puts_them_back():
+    from greedy_perspectives.procs import no_main_in_children
+
+    main = sys.modules["__main__"]
+    before = (getattr(main, "__file__", None), getattr(main, "__spec__", None))
+    with no_main_in_children():
+        assert not hasattr(main, "__file__") and main.__spec__ is None
+    assert (getattr(main, "__file__", None), getattr(main, "__spec__", None)) == before
+
+
+def test_a_sweep_from_a_script_without_a_main_guard_runs_the_script_once(tmp_path):
+    marks = tmp_path / "marks.txt"
+    script = tmp_path / "script.py"
+    script.write_text(textwrap.dedent(f"""
+        from greedy_perspectives.runs.sweep import sweep
+        from greedy_perspectives.runs.tasks import make_tasks
+        with open({str(marks)!r}, "a") as f:
+            f.write("ran\\n")
+        rep = sweep(make_tasks(["corridor"], ["nocol"], [0, 1]), {str(tmp_path / "out")!r}, workers=2,
+                    cache_dir={str(tmp_path / "cache")!r})
+        print(len(rep.done), len(rep.failed))
+    """))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["2", "0"]  # both runs done in the two workers (spawn failed them all before)
+    assert marks.read_text() == "ran\n"

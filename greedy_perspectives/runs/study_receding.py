@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..files import write_bytes_atomic
+from ..procs import no_main_in_children
 from ..scenario import PAPER_SCENARIOS, load
 
 __all__ = ["CONFIGS", "ERROR_AHEAD", "REPRODUCE_STARTS", "REPRODUCE_SCENARIOS", "scenario_study", "receding_study",
@@ -254,8 +255,9 @@ def receding_study(folder: str | os.PathLike[str], scenarios: Sequence[str] | No
     jobs = [(spec, ks, cache, backend, str(files[spec])) for spec in todo]
     n_proc = min(len(jobs), workers or 2)
     if n_proc > 1:
-        with ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"), initializer=_init_log,
-                                 initargs=(log.getEffectiveLevel(),)) as pool:
+        with no_main_in_children(), ProcessPoolExecutor(n_proc, mp_context=multiprocessing.get_context("spawn"),
+                                                        initializer=_init_log,
+                                                        initargs=(log.getEffectiveLevel(),)) as pool:
             for path in pool.map(_run_one, jobs):
                 log.info(f"receding study: {Path(path).stem} done")
     else:

@@ -29,6 +29,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
+from ..procs import no_main_in_children
 from .distributed import EXECUTORS as _DISTRIBUTED
 from .distributed import run_distributed
 from .queue import WorkQueue
@@ -165,12 +166,12 @@ def _run_pool(todo: list[Task], folder: str, workers: int, backend: str | None,
     from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = mp.get_context("spawn")  # no GL state is ever inherited from the parent
+    ctx = mp.get_context("spawn")  # no GL state is ever inherited from the parent, no script re-run
     queue = WorkQueue(todo)
     futures: dict[Future, tuple[int, Task]] = {}
     broken: BaseException | None = None
-    with ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker,
-                             initargs=(backend, cache_dir)) as pool:
+    with no_main_in_children(), ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=init_worker,
+                                                    initargs=(backend, cache_dir)) as pool:
 
         def give(slot: int) -> tuple[str, str] | None:
             nonlocal broken
