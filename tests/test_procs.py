@@ -36,19 +36,24 @@ def test_bad_sizes_are_refused():
         ProcessMap("math:sqrt", [1.0], processes=0)
 
 
-def test_a_script_without_a_main_guard_runs_once(tmp_path):
+def _guardless(tmp_path, body: str, timeout: float) -> tuple[subprocess.CompletedProcess, str]:
+    """Run a script without a main guard: it appends a line to a file, then runs ``body``.
+    Returns the finished process and the file's text (one line per time the script ran)."""
     marks = tmp_path / "marks.txt"
     script = tmp_path / "script.py"
-    script.write_text(textwrap.dedent(f"""
-        from greedy_perspectives.procs import ProcessMap
-        with open({str(marks)!r}, "a") as f:
-            f.write("ran\\n")
-        print([o.value for o in ProcessMap("math:sqrt", [1.0, 4.0, 9.0], processes=2)])
-    """))
-    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    script.write_text(f"with open({str(marks)!r}, 'a') as f:\n    f.write('ran\\n')\n" + textwrap.dedent(body))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=timeout)
     assert proc.returncode == 0, proc.stderr
+    return proc, marks.read_text()
+
+
+def test_a_script_without_a_main_guard_runs_once(tmp_path):
+    proc, marks = _guardless(tmp_path, """
+        from greedy_perspectives.procs import ProcessMap
+        print([o.value for o in ProcessMap("math:sqrt", [1.0, 4.0, 9.0], processes=2)])
+    """, timeout=120)
     assert proc.stdout.strip() == "[1.0, 2.0, 3.0]"
-    assert marks.read_text() == "ran\n"  # spawn or forkserver children would have added a line each
+    assert marks == "ran\n"  # spawn or forkserver children would have added a line each
 
 
 def test_no_main_in_children_hides_the_main_file_and_spec_and_puts_them_back():
@@ -62,18 +67,12 @@ def test_no_main_in_children_hides_the_main_file_and_spec_and_puts_them_back():
 
 
 def test_a_sweep_from_a_script_without_a_main_guard_runs_the_script_once(tmp_path):
-    marks = tmp_path / "marks.txt"
-    script = tmp_path / "script.py"
-    script.write_text(textwrap.dedent(f"""
+    proc, marks = _guardless(tmp_path, f"""
         from greedy_perspectives.runs.sweep import sweep
         from greedy_perspectives.runs.tasks import make_tasks
-        with open({str(marks)!r}, "a") as f:
-            f.write("ran\\n")
         rep = sweep(make_tasks(["corridor"], ["nocol"], [0, 1]), {str(tmp_path / "out")!r}, workers=2,
                     cache_dir={str(tmp_path / "cache")!r})
         print(len(rep.done), len(rep.failed))
-    """))
-    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 0, proc.stderr
+    """, timeout=300)
     assert proc.stdout.split() == ["2", "0"]  # both runs done in the two workers (spawn failed them all before)
-    assert marks.read_text() == "ran\n"
+    assert marks == "ran\n"
