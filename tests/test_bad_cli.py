@@ -161,6 +161,8 @@ ROWS: list[tuple[str, list[str], int, str]] = [
      usage("--only", "unknown scenario(s) nope; expected some of split, large, merge, corridor, forest")),
     ("study receding start 12", ["study", "receding", "--starts", "12", "--out", "{tmp}"], 2,
      usage("--starts", f"{SPLIT_STARTS}; got '12'")),
+    ("study exact --workers 0", ["study", "exact", "--workers", "0", "--out", "{tmp}"], 2,
+     usage("'--workers'", "0 is not in the range x>=1.")),
     ("serve --read-timeout past the limit", ["serve", "split", "--read-timeout", "4000"], 2,
      "error: --read-timeout must be 1..3600 s (MAX_READ_TIMEOUT), got 4000"),
 ]

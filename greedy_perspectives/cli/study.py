@@ -16,7 +16,6 @@ section ``reproduce`` writes too; runs into ``OUT/altitude``, prints the section
 
 from __future__ import annotations
 
-import os
 import sys
 from typing import Any
 
@@ -64,7 +63,7 @@ def exact_cmd(instances: int, seed: int, out: str, workers: int | None) -> None:
         log.info(f"instance {i + 1}/{n}: T={row['horizon']} actors={row['actors']} "
                  f"sequential/exact {o['sequential'] / o['exact']:.4f} joint states {row['joint_states']:,}")
 
-    res = write_exact_study(out, instances, seed, progress, force=True, workers=workers or os.cpu_count() or 1)
+    res = write_exact_study(out, instances, seed, progress, force=True, workers=workers)
     click.echo(table_markdown(res["summary"]), nl=False)
 
 

@@ -220,7 +220,7 @@ def _exact_section(out: PathLike, say: Callable[[str], None], workers: int | Non
         if (i + 1) % 10 == 0 or i + 1 == n:
             say(f"exact study: {i + 1}/{n} instances")
 
-    res = write_exact_study(Path(out) / "exact", REPORT_INSTANCES, 0, progress, workers=workers or os.cpu_count() or 1)
+    res = write_exact_study(Path(out) / "exact", REPORT_INSTANCES, 0, progress, workers=workers)
     say(f"exact study: {len(res['instances'])} instances, {res['seconds']:.1f} s")
 
 

@@ -19,6 +19,7 @@ A ratio counts as optimal when it is >= 1 - 1e-9.
 
 from __future__ import annotations
 
+import os
 import tempfile
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -178,10 +179,10 @@ def table_markdown(rows: list[dict[str, Any]]) -> str:
 
 def write_exact_study(folder: str | Path, instances: int = REPORT_INSTANCES, seed: int = 0,
                       progress: Callable[[int, int, dict[str, Any]], None] | None = None,
-                      force: bool = False, workers: int = 1) -> dict[str, Any]:
+                      force: bool = False, workers: int | None = None) -> dict[str, Any]:
     """Run :func:`exact_study` and write ``study.json`` (seed, summary, every instance, seconds),
     ``table.md``, ``histogram.png`` and ``worst.png`` into ``folder``; returns the JSON object.
-    ``workers``: processes planning the instances (:func:`exact_study`).
+    ``workers``: processes planning the instances (:func:`exact_study`; default: the CPU count).
     Resumable: a ``study.json`` there of the same ``instances`` and ``seed`` is returned as it is
     (unless ``force``)."""
     import json
@@ -200,7 +201,7 @@ def write_exact_study(folder: str | Path, instances: int = REPORT_INSTANCES, see
         except (OSError, ValueError):
             pass  # unreadable: run it again
     t0 = time.perf_counter()
-    res = exact_study(instances, seed, progress, workers=workers)
+    res = exact_study(instances, seed, progress, workers=workers or os.cpu_count() or 1)
     folder.mkdir(parents=True, exist_ok=True)
     rows = res.summary()
     write_bytes_atomic(folder / "table.md", table_markdown(rows).encode())
