@@ -8,6 +8,7 @@ about 1 s) and compares against a one-process oracle on the same states.
 from __future__ import annotations
 
 import logging
+import threading
 
 import numpy as np
 import pytest
@@ -170,3 +171,63 @@ def test_predicted_actor_poses_render_in_both_processes_equal_to_one(split):
         got = two.densities(1, g, actors=per_row)
         assert two._pool is not None and two._pool.jobs_there > 0  # the helper drew moved actors
     assert np.array_equal(want, got) and (want > 0).any()
+
+
+def _whole_steps(sc, steps) -> np.ndarray:
+    nx, ny = sc.world.shape
+    return np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(sc.motion.headings), steps, indexing="ij"),
+                    axis=-1).reshape(-1, 4)
+
+
+def test_pieces_and_answers_larger_than_a_socket_buffer_do_not_deadlock(split, monkeypatch):
+    # Two pieces at the helper at a time: a piece (7,200 poses, 230 KB) and its answer (7,200 x 25
+    # int64, 1.4 MB) each exceed what a socket buffer holds, so one thread writing the next piece
+    # while the helper writes its answer would block both processes; the sender thread keeps them
+    # apart. The query must end with the answers of one process.
+    import pickle
+    import socket
+
+    import greedy_perspectives.oracle.pool as pool_mod
+
+    monkeypatch.setattr(pool_mod, "PIECES", 2)
+    monkeypatch.setattr(pool_mod, "MIN_PIECE", 1)
+    g = _whole_steps(split, (3, 4, 5, 6))
+    piece_bytes = len(pickle.dumps(g[:7200].astype(np.float64)))
+    a, b = socket.socketpair()
+    assert piece_bytes > a.getsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF) // 2 + b.getsockopt(
+        socket.SOL_SOCKET, socket.SO_RCVBUF) // 2
+    a.close()
+    b.close()
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, g)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        pool = two._pool
+        assert pool is not None
+        answer: list[np.ndarray] = []
+        query = threading.Thread(target=lambda: answer.append(two.densities(1, g)), daemon=True)
+        query.start()
+        query.join(timeout=120)  # it takes a few seconds; a deadlock would never end
+        stuck = query.is_alive()
+        if stuck:  # end the helper so that the query (and the test run) can finish
+            pool._proc.kill()
+            query.join()
+        assert not stuck, "the query and the helper blocked each other"
+        assert pool.alive and pool.jobs_there > 0
+    assert np.array_equal(want, answer[0]) and (want > 0).any()
+
+
+def test_the_helper_waits_idle_after_a_query_and_takes_pieces_of_the_next(split):
+    # every piece handed to the helper is answered before the query returns, and the pool knows
+    # the helper is free again: a later query must use it too (were it thought busy, the feeder
+    # would wait for a "ready" that never comes and the helper would take nothing)
+    g = _whole_steps(split, (1, 2))
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        pool = two._pool
+        assert pool is not None
+        for k, step in enumerate((1, 3, 5)):
+            before = pool.jobs_there
+            two.densities(1 + k % 2, _whole_steps(split, (step, step + 1)))
+            assert pool._free and pool.alive and pool.jobs_there > before, (step, before, pool.jobs_there)
+    assert len(g) == 14400

@@ -21,8 +21,9 @@ Contract:
   hands the helper the next piece as soon as it has answered the last one, and this thread renders
   the next one whenever it is free. Who renders a piece depends on timing, the answer does not, so
   results stay deterministic while a helper that is still starting or slowed by other load simply
-  takes fewer. The helper has one piece at a time (two outstanding pieces could deadlock: both
-  processes blocked sending more than a socket buffer holds).
+  takes fewer. The helper holds :data:`AHEAD` pieces (the next already in its pipe), written by a
+  sender thread while the feeder reads answers: one thread doing both could deadlock, both
+  processes blocked sending more than a socket buffer holds.
 - Start-up: the helper starts with the pool (:class:`~greedy_perspectives.oracle.RewardOracle`
   makes the pool when it is made, with ``render_processes=2``), so its start-up (about 0.8 s:
   imports, EGL context, shaders) overlaps this process's own work; no query waits for it.
@@ -39,6 +40,7 @@ from __future__ import annotations
 
 import logging
 import os
+import queue
 import socket
 import subprocess
 import sys
@@ -81,8 +83,14 @@ _HELPER_MAIN = ("import sys; from multiprocessing.connection import Connection; 
 PIECES = 32
 #: Poses: no job is cut into pieces shorter than this.
 MIN_PIECE = 1000
-#: Seconds: how often the feeder looks for the helper's "ready" (and whether the query ended).
+#: Seconds: how often the feeder looks for the helper's "ready" (and whether the query ended), or
+#: for a failed send while it waits for an answer.
 _READY_POLL = 0.005
+#: Pieces the helper holds at a time once it is ready: the one it renders and the next, already
+#: in its pipe. With one, it waited 4-5 % of a Split sweep for the next piece: this process's
+#: feeder thread first has to get the GIL from its rendering thread (6-19 ms a piece, measured in
+#: the helper).
+AHEAD = 2
 #: Seconds ``close()`` waits for a helper that has not said "ready" before it is killed.
 _STARTING_WAIT = 0.2
 
@@ -242,29 +250,70 @@ class RenderPool:
         return [p[0] if len(p) == 1 else np.concatenate(p) for p in parts]
 
     def _feed(self, camera: Camera, inside: str, piece: Callable[[int], Job], work: _Work) -> None:
-        """The feeder thread: one piece at a time to the helper until none is left, the helper
-        fails (its piece goes back to ``work``) or this query ends while the helper is still
-        starting (its "ready" is then read by a later query)."""
-        while self.alive:
-            if not self._free:
-                if self._conn.poll(_READY_POLL):
-                    self._receive(None)
-                elif work.stop.is_set():
+        """The feeder thread: once the helper has said "ready" (a query that ends first hands it
+        nothing: its "ready" is read by a later query), it keeps :data:`AHEAD` pieces at the
+        helper, written by a sender thread (:meth:`_send_pieces`) while this one reads the
+        answers, in order, until none is left or the helper fails (its pieces go back to ``work``).
+        Reading and writing in two threads, neither process can block the other: the helper
+        blocked sending an answer is always read."""
+        while self.alive and not self._free:
+            if self._conn.poll(_READY_POLL):
+                self._receive(None)
+            elif work.stop.is_set():
+                return
+        outbox: queue.SimpleQueue[int | None] = queue.SimpleQueue()
+        failed: list[str] = []  # what the sender could not send
+        sender = threading.Thread(target=self._send_pieces, args=(camera, inside, piece, outbox, failed), daemon=True)
+        sender.start()
+        held: deque[int] = deque()  # pieces handed to the sender, in order: the helper answers in this order
+        try:
+            while self.alive:
+                while len(held) < AHEAD and (i := work.next()) is not None:
+                    held.append(i)
+                    outbox.put(i)
+                if not held:
+                    self._free = True  # every piece answered: the helper waits
                     return
-                continue
-            i = work.next()
-            if i is None:
-                return
-            try:
-                answer = self._receive(i) if self._send((i, camera, piece(i), inside)) else None
-            except Exception as exc:  # noqa: BLE001 - e.g. an answer that cannot be read: render it here
-                self._fail(f"{type(exc).__name__}: {exc}")
-                answer = None
-            if answer is None:
+                answer = self._next_answer(held[0], failed)
+                if answer is None:
+                    return
+                work.done[held.popleft()] = answer
+                self.jobs_there += 1
+        finally:
+            outbox.put(None)
+            sender.join()
+            for i in reversed(held):  # back in their order, first at the front
                 work.give_back(i)
-                return
-            work.done[i] = answer
-            self.jobs_there += 1
+
+    def _send_pieces(self, camera: Camera, inside: str, piece: Callable[[int], Job],
+                     outbox: queue.SimpleQueue[int | None], failed: list[str]) -> None:
+        """The sender thread of :meth:`_feed`: writes each piece of ``outbox`` to the helper until
+        ``None``; an error stops it and is left in ``failed`` for the feeder."""
+        while (i := outbox.get()) is not None:
+            if failed or not self.alive:
+                continue
+            try:
+                self._free = False  # before the send: its answer may come back before the next line
+                self._conn.send((i, camera, piece(i), inside))
+            except Exception as exc:  # noqa: BLE001 - e.g. the helper is gone: the feeder fails the pool
+                failed.append(f"cannot reach it ({type(exc).__name__}: {exc})")
+
+    def _next_answer(self, job: int, failed: list[str]) -> np.ndarray | None:
+        """:meth:`_receive` of ``job``, waiting in steps of :data:`_READY_POLL` s so that a failed
+        send (``failed``) is seen; ``None`` if the helper failed (the pool is closed then)."""
+        try:
+            while not self._conn.poll(_READY_POLL):
+                if failed:
+                    self._fail(failed[0])
+                    return None
+        except (OSError, ValueError) as exc:
+            self._fail(f"it ended ({exc})")
+            return None
+        try:
+            return self._receive(job)
+        except Exception as exc:  # noqa: BLE001 - e.g. an answer that cannot be read: rendered here
+            self._fail(f"{type(exc).__name__}: {exc}")
+            return None
 
     def wait_ready(self, timeout: float) -> bool:
         """Block until the helper has said "ready" (at most ``timeout`` s); whether it has. Not
@@ -272,15 +321,6 @@ class RenderPool:
         if self.alive and not self._free and self._conn.poll(timeout):
             self._receive(None)
         return self.alive and self._free
-
-    def _send(self, msg: tuple) -> bool:
-        try:
-            self._conn.send(msg)
-            self._free = False
-            return True
-        except (OSError, ValueError) as exc:
-            self._fail(f"cannot reach it ({exc})")
-            return False
 
     def _receive(self, job: int | None) -> np.ndarray | None:
         """The answer to ``job`` (``None``: only the "ready" message), or ``None`` if the helper failed."""
