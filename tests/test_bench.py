@@ -149,6 +149,7 @@ def test_sweeps_record_one_rate_per_scenario_and_the_renderer():
     assert _ratio_of_rounded(tp["speedup"], tp["two_processes"], tp["one_process"], 0.05)
     assert _positive(tp["one_process"])
     assert 0.5 < tp["cpu_scaling"] < 2.5  # two processes of a pure-Python loop against one
+    assert 0.0 <= tp["helper_waiting_share"] < 0.5  # with the next piece in its pipe it seldom waits
     assert list(res["sweeps"]) == ["split", "merge"] and res["sweep_steps"] == 2
     assert _positive(*res["sweeps"].values()) and "llvmpipe" in res["renderer"]
     # the extra keys sit beside the scenario records; scenario_records drops them again
@@ -210,3 +211,6 @@ def test_the_two_process_line_names_the_target_and_the_machines_ceiling():
                               "speedup": 1.55, "cpu_scaling": 1.372})
     assert line == ("two render processes, split sweep: 31,000 vs 20,000 states/s, 1.55x (target >= 1.8x; "
                     "two busy processes got 1.37x of one from this machine at the time)")
+    line = _two_process_line({"scenario": "split", "one_process": 20000.4, "two_processes": 31000.0,
+                              "speedup": 1.55, "cpu_scaling": 1.372, "helper_waiting_share": 0.0042})
+    assert line.endswith("of one from this machine at the time; the helper waited 0.4 % of its time for pieces)")

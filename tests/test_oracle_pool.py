@@ -230,4 +230,8 @@ def test_the_helper_waits_idle_after_a_query_and_takes_pieces_of_the_next(split)
             before = pool.jobs_there
             two.densities(1 + k % 2, _whole_steps(split, (step, step + 1)))
             assert pool._free and pool.alive and pool.jobs_there > before, (step, before, pool.jobs_there)
+        # what the helper reports of its time: rendering, and far less waiting for its next piece
+        # (the wait before each query's first piece, when no query ran, is left out)
+        assert pool.helper_seconds["rendering"] > 0
+        assert 0 <= pool.helper_seconds["waiting"] < pool.helper_seconds["rendering"]
     assert len(g) == 14400

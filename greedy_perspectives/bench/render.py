@@ -157,7 +157,9 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
     disk cache), with one and with two render processes, interleaved over ``rounds``: medians of
     states/s, their ratio, whether the answers were equal bit for bit, and ``cpu_scaling``: the
     median of :func:`~.common.cpu_scaling` measured before each round (what two processes could
-    get from the machine at the time, 2.0 on free cores). The helper's start-up is
+    get from the machine at the time, 2.0 on free cores), and ``helper_waiting_share``: the median
+    share of the helper's time in the timed query spent waiting for its next piece
+    (``RenderPool.helper_seconds``; what the hand-over costs, apart from the host). The helper's start-up is
     not timed, as the planner's oracle lives for many queries: the helper is ready and both
     processes have rendered a warm-up query before the timed one (before, the warm-up query ran in
     this process alone and did not wait for the helper, so the timed query paid part of its start-up
@@ -171,6 +173,7 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
     rate: dict[int, list[float]] = {1: [], 2: []}
     answers: dict[int, np.ndarray] = {}
     ceiling: list[float] = []
+    waiting: list[float] = []  # the helper's share of the timed query spent waiting for a piece
     for _ in range(rounds):
         ceiling.append(cpu_scaling())
         for procs in (1, 2):
@@ -179,14 +182,19 @@ def two_process_sweep(name: str = "split", rounds: int = 2, backend: str | None 
                 # timed query of robot 1's camera does not use
                 o.wait_for_render_helper()
                 o.densities(0, g[::23])
+                before = dict(o._pool.helper_seconds) if o._pool is not None else None
                 t0 = time.perf_counter()
                 answers[procs] = o.densities(1, g)
                 seconds = time.perf_counter() - t0
+                if before is not None and o._pool is not None:
+                    busy = {k: o._pool.helper_seconds[k] - before[k] for k in before}
+                    waiting.append(busy["waiting"] / max(busy["waiting"] + busy["rendering"], 1e-9))
             rate[procs].append(len(g) / seconds)
     one, two = statistics.median(rate[1]), statistics.median(rate[2])
     return {"scenario": name, "states": len(g), "one_process": round(one, 1), "two_processes": round(two, 1),
             "speedup": round(two / one, 3), "cpu_scaling": round(statistics.median(ceiling), 3),
-            "equal": bool(np.array_equal(answers[1], answers[2])), "rounds": rounds}
+            "equal": bool(np.array_equal(answers[1], answers[2])), "rounds": rounds,
+            "helper_waiting_share": round(statistics.median(waiting), 4) if waiting else None}
 
 
 def bench_sweeps(names: tuple[str, ...] | None = None, steps: int = 2, backend: str | None = None,

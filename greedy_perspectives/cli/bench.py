@@ -85,10 +85,13 @@ def _pass_lines(passes: dict | None) -> list[str]:
 
 
 def _two_process_line(tp: dict) -> str:
-    """The two-render-process sweep of ``bench render`` as one line, with the machine's ceiling."""
+    """The two-render-process sweep of ``bench render`` as one line, with the machine's ceiling and
+    the helper's waiting share."""
+    waited = tp.get("helper_waiting_share")
+    helper = "" if waited is None else f"; the helper waited {100 * waited:.1f} % of its time for pieces"
     return (f"two render processes, {tp['scenario']} sweep: {tp['two_processes']:,.0f} vs {tp['one_process']:,.0f} "
             f"states/s, {tp['speedup']:.2f}x (target >= 1.8x; two busy processes got {tp['cpu_scaling']:.2f}x "
-            f"of one from this machine at the time)")
+            f"of one from this machine at the time{helper})")
 
 
 def _cold_plan_options(fn: Callable[..., None]) -> Callable[..., None]:

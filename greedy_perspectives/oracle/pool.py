@@ -45,6 +45,7 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 from collections import deque
 from collections.abc import Callable, Sequence
 from multiprocessing.connection import Connection
@@ -156,7 +157,8 @@ def render_job(renderer: Renderer, camera: Camera, job: Job, inside: str) -> np.
 
 def _serve(conn: Connection) -> None:
     """The helper's loop: ``(geometry, backend, reduction)`` first; then each
-    ``(job_id, camera, (poses, t, placed), inside)`` is answered with ``("ok", job_id, counts)`` or
+    ``(job_id, camera, (poses, t, placed), inside)`` is answered with ``("ok", job_id, (counts,
+    waited, rendered))`` (seconds it waited for that piece since its last answer, and rendering it) or
     ``("error", job_id, text)``; ``None`` or a closed pipe ends it, quietly, also when the pipe
     closes while it says something (an oracle closed while its helper was starting: before, the
     helper printed a ``BrokenPipeError`` traceback on saying it was ready). It says
@@ -178,6 +180,7 @@ def _answer(conn: Connection) -> None:
         conn.send(("error", None, f"{type(exc).__name__}: {exc}"))
         return
     conn.send(("ready", None, renderer.backend))
+    idle_since = time.perf_counter()
     with renderer:
         while True:
             try:
@@ -187,8 +190,11 @@ def _answer(conn: Connection) -> None:
             if msg is None:
                 return
             job_id, camera, job, inside = msg
+            started = time.perf_counter()
             try:
-                conn.send(("ok", job_id, render_job(renderer, camera, job, inside)))
+                counts = render_job(renderer, camera, job, inside)
+                conn.send(("ok", job_id, (counts, started - idle_since, time.perf_counter() - started)))
+                idle_since = time.perf_counter()
             except Exception as exc:  # noqa: BLE001
                 conn.send(("error", job_id, f"{type(exc).__name__}: {exc}"))
 
@@ -212,6 +218,9 @@ class RenderPool:
         self._conn.send((geometry, backend, reduction))
         self._free = False  # the helper waits for a job (it says "ready" first)
         self.jobs_there = 0  # jobs the helper rendered (for stats and tests)
+        #: seconds the helper spent rendering pieces, and waiting for a piece while a query had
+        #: more for it (the wait before each query's first piece is not counted: no query ran)
+        self.helper_seconds = {"rendering": 0.0, "waiting": 0.0}
 
     @property
     def alive(self) -> bool:
@@ -266,6 +275,7 @@ class RenderPool:
         sender = threading.Thread(target=self._send_pieces, args=(camera, inside, piece, outbox, failed), daemon=True)
         sender.start()
         held: deque[int] = deque()  # pieces handed to the sender, in order: the helper answers in this order
+        first = self.jobs_there  # this query's first piece: the helper's wait before it is not the query's
         try:
             while self.alive:
                 while len(held) < AHEAD and (i := work.next()) is not None:
@@ -277,7 +287,10 @@ class RenderPool:
                 answer = self._next_answer(held[0], failed)
                 if answer is None:
                     return
-                work.done[held.popleft()] = answer
+                counts, waited, rendered = answer
+                work.done[held.popleft()] = counts
+                self.helper_seconds["waiting"] += waited if self.jobs_there > first else 0.0
+                self.helper_seconds["rendering"] += rendered
                 self.jobs_there += 1
         finally:
             outbox.put(None)
@@ -298,7 +311,7 @@ class RenderPool:
             except Exception as exc:  # noqa: BLE001 - e.g. the helper is gone: the feeder fails the pool
                 failed.append(f"cannot reach it ({type(exc).__name__}: {exc})")
 
-    def _next_answer(self, job: int, failed: list[str]) -> np.ndarray | None:
+    def _next_answer(self, job: int, failed: list[str]) -> tuple[np.ndarray, float, float] | None:
         """:meth:`_receive` of ``job``, waiting in steps of :data:`_READY_POLL` s so that a failed
         send (``failed``) is seen; ``None`` if the helper failed (the pool is closed then)."""
         try:
@@ -322,8 +335,9 @@ class RenderPool:
             self._receive(None)
         return self.alive and self._free
 
-    def _receive(self, job: int | None) -> np.ndarray | None:
-        """The answer to ``job`` (``None``: only the "ready" message), or ``None`` if the helper failed."""
+    def _receive(self, job: int | None) -> tuple[np.ndarray, float, float] | None:
+        """The answer to ``job`` (``None``: only the "ready" message): counts and the helper's
+        seconds waiting and rendering (:func:`_serve`), or ``None`` if the helper failed."""
         try:
             while True:
                 kind, job_id, payload = self._conn.recv()
