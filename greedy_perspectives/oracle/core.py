@@ -31,6 +31,10 @@ most :data:`POSED_TABLES` are kept (least recently used dropped; dropped answers
 
 Warnings (a damaged cache file, a cache folder that cannot be written) go to the
 ``greedy_perspectives.oracle`` logger; ``quiet=True`` silences them.
+
+Two parts of the class live in modules of their own: the memo tables and their disk chunks
+(:class:`~.tables.MemoTables`) and the queries with actors at explicit poses
+(:class:`~.posed.PosedActors`).
 """
 
 from __future__ import annotations
@@ -65,13 +69,14 @@ from .memo import (
 from .pool import Job, RenderPool, render_job
 from .posed import PosedActors
 from .protocol import INSIDE_MODES, OracleStats
-from .store import COMPACT_AT, ChunkStore
+from .store import ChunkStore
+from .tables import MemoTables
 
 __all__ = ["RewardOracle", "default_cache_dir", "CACHE_ENV", "RENDERER_VERSION", "CODE_FILES", "code_digest"]
 
 log = logging.getLogger("greedy_perspectives.oracle")
 
-class RewardOracle(PosedActors):
+class RewardOracle(PosedActors, MemoTables):
     """Per-face pixel densities for a scenario's cameras, cached in memory and on disk.
 
     ``cache_dir``: a folder, ``None`` (or ``True``) for :func:`default_cache_dir`, or ``False``
@@ -315,101 +320,6 @@ class RewardOracle(PosedActors):
         self.stats.render_seconds += time.perf_counter() - t0
         self.stats.render_calls += len(jobs)
         return [(c * camera.count_scale / self.face_areas).astype(np.float32) for c in counts]
-
-    # -- memo and disk --------------------------------------------------------------------------
-
-    def _table(self, camera: Camera, inside: str = "blind", altitude: float | None = None) -> _StateTable:
-        key = self.camera_key(camera, inside, altitude)
-        table = self._tables.get(key)
-        if table is None:
-            table = self._tables[key] = _StateTable(key, self._shape, self.n_faces)
-            self._load(table)
-        return table
-
-    def _refresh(self, table: _StateTable) -> bool:
-        """Load chunks that other processes wrote since this table was loaded; True if any."""
-        before = len(table.seen)
-        self._load(table)
-        return len(table.seen) > before
-
-    def _load(self, table: _StateTable) -> None:
-        """Read the table's new chunks from disk; compact them once there are many."""
-        if self._store is None:
-            return
-        loaded = []
-        for chunk in self._store.read_new(table.key, table.seen):
-            if chunk.kind == "states":
-                s = chunk.rows.astype(np.int64)
-                try:
-                    check_states(self.scenario, s)
-                except ValueError as exc:
-                    self._store.mark_corrupt(chunk.path, ValueError(f"state out of range: {exc}"))
-                    continue
-                table.values[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = chunk.values
-                table.known[s[:, 3], s[:, 0], s[:, 1], s[:, 2]] = True
-            else:
-                prow = np.asarray(chunk.rows, dtype=np.float64)  # (n, 5) t, x, y, z, yaw
-                for tt in np.unique(prow[:, 0]):
-                    sel = prow[:, 0] == tt
-                    table.poses.update(zip(_pose_keys(int(tt), prow[sel, 1:]), chunk.values[sel]))
-            self.stats.disk_loaded += len(chunk.rows)
-            loaded.append(chunk.path)
-        if len(loaded) >= COMPACT_AT:
-            t, x, y, h = np.nonzero(table.known)
-            states = np.stack([x, y, h, t], axis=1).astype(np.int32)
-            merged = [("states", states, table.values[t, x, y, h])]
-            if table.poses:
-                rows = np.array([np.frombuffer(k, dtype=np.float64) for k in table.poses])
-                merged.append(("poses", rows, np.stack(list(table.poses.values()))))
-            table.seen.update(self._store.replace(table.key, merged, loaded))
-
-    def _persist(self, table: _StateTable, kind: str, rows: np.ndarray, values: np.ndarray) -> None:
-        """Write new answers as one chunk; a disk that refuses turns the disk cache off (logged)."""
-        if self._store is None or not len(rows):
-            return
-        try:
-            table.seen.add(self._store.write(table.key, kind, rows, values))
-        except OSError as exc:  # a full or read-only disk must not stop planning
-            if not self._quiet:
-                log.warning("greedy-perspectives: cannot write the oracle cache in %s (%s)", self.cache_dir, exc)
-            self.cache_dir, self._store = None, None
-
-    def lookup(self, robot: int | Camera, states: np.ndarray, inside: str = "blind") -> np.ndarray | None:
-        """:meth:`densities` from memory only: ``(n, n_faces) float32`` if every state ``(n, 4)``
-        (already validated) is memoised, else ``None``. Touches neither GL nor the disk, so a
-        caller that serialises access to the oracle may run it on any thread. It does not count
-        hits (the caller may combine several lookups into one answer)."""
-        table = self._tables.get(self.camera_key(self.camera_of(robot), inside))  # never creates one
-        if table is None:
-            return None
-        x, y, h, t = states[:, 0], states[:, 1], states[:, 2], states[:, 3]
-        if not table.known[t, x, y, h].all():
-            return None
-        return table.values[t, x, y, h]
-
-    def memo_size(self, camera: int | Camera) -> tuple[int, int]:
-        """``(discrete states, continuous poses)`` held in memory for ``camera`` (``inside="blind"``)."""
-        table = self._tables.get(self.camera_key(self.camera_of(camera)))
-        return (0, 0) if table is None else (int(table.known.sum()), len(table.poses))
-
-    def forget(self, camera: int | Camera, poses_only: bool = False) -> None:
-        """Drop ``camera``'s in-memory answers (all, or only the continuous poses; every inside
-        mode) to bound memory, never wrong. All: the table goes, and its answers are reloaded
-        from disk when the camera is next asked. Poses only: the pose chunks already read stay
-        marked as read, so a forgotten pose asked again is rendered again (one pose), never the
-        trigger for reloading every pose chunk on disk (which would undo the bound: each miss
-        past the bound reloaded about a million entries)."""
-        for inside in INSIDE_MODES:
-            key = self.camera_key(self.camera_of(camera), inside)
-            if poses_only:
-                table = self._tables.get(key)
-                if table is not None:
-                    table.poses.clear()
-            else:  # the flight altitude's table and every other altitude level's
-                for level_key in [k for k in self._tables if self._camera_of_key.get(k) == key]:
-                    del self._tables[level_key]
-            for posed_key in [k for k in self._posed if self._camera_of_key.get(k[0]) == key]:
-                del self._posed[posed_key]
 
     # -- lifetime -------------------------------------------------------------------------------
 
