@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -235,3 +236,30 @@ def test_the_helper_waits_idle_after_a_query_and_takes_pieces_of_the_next(split)
         assert pool.helper_seconds["rendering"] > 0
         assert 0 <= pool.helper_seconds["waiting"] < pool.helper_seconds["rendering"]
     assert len(g) == 14400
+
+
+def test_a_helper_killed_in_the_middle_of_a_query_leaves_its_pieces_to_this_process(split, caplog):
+    # the helper dies while it holds pieces (one rendering, the next in its pipe, perhaps a send
+    # blocked on it): the query must still end, with every piece rendered here instead
+    caplog.set_level(logging.WARNING, logger="greedy_perspectives.oracle")
+    g = _whole_steps(split, tuple(range(2, 10)))  # 57,600 states: pieces of 1,800
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, g)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        pool = two._pool
+        assert pool is not None
+        answer: list[np.ndarray] = []
+        query = threading.Thread(target=lambda: answer.append(two.densities(1, g)), daemon=True)
+        query.start()
+        deadline = time.monotonic() + 60
+        while pool.jobs_there < 2 and query.is_alive() and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert pool.jobs_there >= 2 and query.is_alive(), "the helper took no pieces before the query ended"
+        pool._proc.kill()
+        query.join(timeout=120)
+        assert not query.is_alive(), "the query did not end after the helper died"
+        assert not pool.alive
+    assert np.array_equal(want, answer[0])
+    msgs = [r.getMessage() for r in caplog.records if r.name == "greedy_perspectives.oracle"]
+    assert any("render helper process failed" in m for m in msgs), msgs

@@ -276,6 +276,7 @@ class RenderPool:
         sender.start()
         held: deque[int] = deque()  # pieces handed to the sender, in order: the helper answers in this order
         first = self.jobs_there  # this query's first piece: the helper's wait before it is not the query's
+        failure: list[str] = []  # why the helper failed, if it did
         try:
             while self.alive:
                 while len(held) < AHEAD and (i := work.next()) is not None:
@@ -284,7 +285,7 @@ class RenderPool:
                 if not held:
                     self._free = True  # every piece answered: the helper waits
                     return
-                answer = self._next_answer(held[0], failed)
+                answer = self._next_answer(held[0], failed, failure)
                 if answer is None:
                     return
                 counts, waited, rendered = answer
@@ -293,8 +294,12 @@ class RenderPool:
                 self.helper_seconds["rendering"] += rendered
                 self.jobs_there += 1
         finally:
+            if failure and self._proc is not None:  # end it first: a send blocked on it then fails
+                self._proc.kill()
             outbox.put(None)
             sender.join()
+            if failure:
+                self._fail(failure[0])  # closes the pipe, now that no thread writes to it
             for i in reversed(held):  # back in their order, first at the front
                 work.give_back(i)
 
@@ -311,21 +316,19 @@ class RenderPool:
             except Exception as exc:  # noqa: BLE001 - e.g. the helper is gone: the feeder fails the pool
                 failed.append(f"cannot reach it ({type(exc).__name__}: {exc})")
 
-    def _next_answer(self, job: int, failed: list[str]) -> tuple[np.ndarray, float, float] | None:
+    def _next_answer(self, job: int, failed: list[str],
+                     failure: list[str]) -> tuple[np.ndarray, float, float] | None:
         """:meth:`_receive` of ``job``, waiting in steps of :data:`_READY_POLL` s so that a failed
-        send (``failed``) is seen; ``None`` if the helper failed (the pool is closed then)."""
+        send (``failed``) is seen; ``None`` if the helper failed, with the reason put in ``failure``
+        (the caller fails the pool once its sender has stopped)."""
         try:
             while not self._conn.poll(_READY_POLL):
                 if failed:
-                    self._fail(failed[0])
+                    failure.append(failed[0])
                     return None
-        except (OSError, ValueError) as exc:
-            self._fail(f"it ended ({exc})")
-            return None
-        try:
-            return self._receive(job)
+            return self._receive(job, failure.append)
         except Exception as exc:  # noqa: BLE001 - e.g. an answer that cannot be read: rendered here
-            self._fail(f"{type(exc).__name__}: {exc}")
+            failure.append(f"{type(exc).__name__}: {exc}")
             return None
 
     def wait_ready(self, timeout: float) -> bool:
@@ -335,9 +338,12 @@ class RenderPool:
             self._receive(None)
         return self.alive and self._free
 
-    def _receive(self, job: int | None) -> tuple[np.ndarray, float, float] | None:
+    def _receive(self, job: int | None,
+                 fail: Callable[[str], object] | None = None) -> tuple[np.ndarray, float, float] | None:
         """The answer to ``job`` (``None``: only the "ready" message): counts and the helper's
-        seconds waiting and rendering (:func:`_serve`), or ``None`` if the helper failed."""
+        seconds waiting and rendering (:func:`_serve`), or ``None`` if the helper failed
+        (``fail(why)``, default :meth:`_fail`)."""
+        fail = fail or self._fail
         try:
             while True:
                 kind, job_id, payload = self._conn.recv()
@@ -349,10 +355,10 @@ class RenderPool:
                 if kind == "ok" and job_id == job:
                     self._free = True
                     return payload
-                self._fail(str(payload) if kind == "error" else f"unexpected message {kind!r}")
+                fail(str(payload) if kind == "error" else f"unexpected message {kind!r}")
                 return None
         except (EOFError, OSError) as exc:
-            self._fail(f"it ended ({exc or 'no answer'})")
+            fail(f"it ended ({exc or 'no answer'})")
             return None
 
     def _fail(self, why: str) -> None:
