@@ -263,3 +263,32 @@ def test_a_helper_killed_in_the_middle_of_a_query_leaves_its_pieces_to_this_proc
     assert np.array_equal(want, answer[0])
     msgs = [r.getMessage() for r in caplog.records if r.name == "greedy_perspectives.oracle"]
     assert any("render helper process failed" in m for m in msgs), msgs
+
+
+def test_a_helper_that_answers_an_error_mid_query_is_ended_and_its_pieces_come_back(split, caplog):
+    # the helper stays alive after an error answer and may hold the next piece: the pool must end
+    # it (not wait on it) and render what it held here; the error's text goes to the warning
+    from greedy_perspectives.geometry import SceneGeometry
+    from greedy_perspectives.oracle.pool import RenderPool
+
+    caplog.set_level(logging.WARNING, logger="greedy_perspectives.oracle")
+    geo = SceneGeometry.from_scenario(split)
+    cam = split.robots[1].camera
+    poses = np.column_stack([np.full(2000, 10.5), np.full(2000, 3.5), np.full(2000, 5.0),
+                             np.linspace(0, 6, 2000)])
+    broken = (np.zeros((1, 3, 3), np.float32), np.zeros((1, 8, 3)))  # not the scene's actor layout
+    jobs = [(poses, t, broken) for t in (2, 3, 4, 5)]  # 8 pieces: whichever the helper takes fails there
+    pool = RenderPool(geo)
+    try:
+        assert pool.wait_ready(60)
+        def render(camera, job, inside):  # this process: zeros, slowly enough that the helper gets pieces
+            time.sleep(0.05)
+            return np.zeros((len(job[0]), geo.n_faces), np.int64)
+
+        got = pool.counts(cam, jobs, "blind", render)
+        assert not pool.alive
+    finally:
+        pool.close()
+    assert [a.shape for a in got] == [(2000, geo.n_faces)] * 4 and not any(a.any() for a in got)
+    msgs = [r.getMessage() for r in caplog.records if r.name == "greedy_perspectives.oracle"]
+    assert any("render helper process failed" in m and "actor_triangles must be" in m for m in msgs), msgs
