@@ -1,6 +1,8 @@
 """The viewer page in a real browser: Debian's Chromium driven by selenium through chromedriver
 (tools/install-browser.sh installs both; nothing is downloaded). The page is served by a real
-``greedy-perspectives view`` process on 127.0.0.1. Screenshots go to docs/figures/viewer_*.png.
+``greedy-perspectives view`` process on 127.0.0.1. Screenshots go to docs/figures/viewer_*.png
+when they differ from the ones there by more than :data:`SCREENSHOT_NOISE` of their pixels
+(:func:`keep_screenshot`), so a test run leaves the docs alone unless the viewer changed.
 
 Skips (with the reason) only where no Chromium or chromedriver is installed."""
 
@@ -28,6 +30,26 @@ ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ROOT / "docs" / "figures"
 CHROMIUM = next((p for p in map(shutil.which, ("chromium", "chromium-browser", "google-chrome")) if p), None)
 DRIVER = shutil.which("chromedriver")
+#: Share of pixels two screenshots of the same page may differ in: the same viewer drew 62-227
+#: of 1,059,800 pixels differently from run to run (0.006-0.021 %); a label, a legend swatch or
+#: a layout change moves far more.
+SCREENSHOT_NOISE = 0.0005
+
+
+def keep_screenshot(browser, name: str) -> None:
+    """Save the page as ``docs/figures/<name>`` unless the file there shows the same picture (no
+    more than :data:`SCREENSHOT_NOISE` of its pixels differ and the size is the same)."""
+    from PIL import Image
+
+    FIGURES.mkdir(parents=True, exist_ok=True)
+    path = FIGURES / name
+    new = browser.get_screenshot_as_png()
+    if path.exists():
+        a = np.asarray(Image.open(path).convert("RGB"), dtype=np.int16)
+        b = np.asarray(Image.open(io.BytesIO(new)).convert("RGB"), dtype=np.int16)
+        if a.shape == b.shape and (np.abs(a - b).max(axis=2) > 0).mean() <= SCREENSHOT_NOISE:
+            return
+    path.write_bytes(new)
 
 pytestmark = pytest.mark.skipif(CHROMIUM is None or DRIVER is None,
                                 reason="no Chromium/chromedriver installed (run tools/install-browser.sh)")
@@ -214,8 +236,7 @@ def test_clicking_a_drone_shows_its_view_and_reward(browser, viewer):
     assert src.endswith(f"api/image.png?run={k}&robot={i}&t=5")
     info = browser.find_element(By.ID, "drone-info").text
     assert f"{run['robots'][i]['reward'][5]:.1f}" in info and f"{run['view_reward'][5]:.1f}" in info
-    FIGURES.mkdir(parents=True, exist_ok=True)
-    browser.save_screenshot(str(FIGURES / "viewer_drone.png"))
+    keep_screenshot(browser, "viewer_drone.png")
     go_to(browser, 6)  # the view follows the step
     wait_for(browser, "return window.viewerState.image.loaded && window.viewerState.image.t === 6")
 
@@ -228,7 +249,7 @@ def test_screenshot_is_not_blank_and_shows_the_actor_colours(browser):
     go_to(browser, 0)
     px = canvas_pixels(browser)
     assert px.std() > 10 and len(np.unique(px.reshape(-1, 3), axis=0)) > 100
-    browser.save_screenshot(str(FIGURES / "viewer_overview.png"))
+    keep_screenshot(browser, "viewer_overview.png")
     boxes = browser.find_elements(By.CSS_SELECTOR, "input.run-visible")
     for b in boxes:  # hide the drones and frusta, which may stand above an actor
         b.click()
@@ -254,7 +275,7 @@ def test_coverage_colouring_with_colour_bar(browser, viewer):
     after = canvas_pixels(browser)
     assert browser.find_element("id", "colorbar-box").is_displayed()
     assert near(after, s["actors"][0]["color"]) < near(before, s["actors"][0]["color"])  # faces repainted
-    browser.save_screenshot(str(FIGURES / "viewer_coverage.png"))
+    keep_screenshot(browser, "viewer_coverage.png")
     Select(browser.find_element("id", "mode")).select_by_value("actor")
 
 
@@ -268,7 +289,7 @@ def test_runs_toggle_side_by_side_and_play(browser):
     browser.find_element(By.ID, "side-by-side").click()
     wait_for(browser, "return window.viewerState.sideBySide")
     go_to(browser, 4)
-    browser.save_screenshot(str(FIGURES / "viewer_side_by_side.png"))
+    keep_screenshot(browser, "viewer_side_by_side.png")
     browser.find_element(By.ID, "side-by-side").click()
     go_to(browser, 0)
     browser.find_element(By.ID, "play").click()
@@ -419,3 +440,32 @@ def test_an_altitude_run_puts_each_drone_at_its_level_at_every_step(tmp_path):
     finally:
         drv.quit()
         next(gen, None)
+
+
+def test_a_screenshot_replaces_the_docs_figure_only_when_the_picture_changed(tmp_path, monkeypatch):
+    from PIL import Image
+
+    monkeypatch.setattr(sys.modules[__name__], "FIGURES", tmp_path)
+
+    class Page:  # what keep_screenshot uses of a browser
+        def __init__(self, img: np.ndarray):
+            buf = io.BytesIO()
+            Image.fromarray(img).save(buf, format="PNG")
+            self.png = buf.getvalue()
+
+        def get_screenshot_as_png(self) -> bytes:
+            return self.png
+
+    base = np.full((100, 200, 3), 40, np.uint8)
+    keep_screenshot(Page(base), "v.png")
+    first = (tmp_path / "v.png").read_bytes()
+    noisy = base.copy()
+    noisy[0, :10] = 255  # 10 of 20,000 pixels: 0.05 %, within the noise
+    keep_screenshot(Page(noisy), "v.png")
+    assert (tmp_path / "v.png").read_bytes() == first
+    changed = base.copy()
+    changed[:10, :10] = 255  # 100 pixels: 0.5 %
+    keep_screenshot(Page(changed), "v.png")
+    assert (tmp_path / "v.png").read_bytes() == Page(changed).png
+    keep_screenshot(Page(np.zeros((50, 200, 3), np.uint8)), "v.png")  # another size: replaced
+    assert np.asarray(Image.open(tmp_path / "v.png")).shape == (50, 200, 3)
