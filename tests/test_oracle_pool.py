@@ -10,6 +10,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from contextlib import contextmanager
 
 import numpy as np
 import pytest
@@ -180,6 +181,22 @@ def _whole_steps(sc, steps) -> np.ndarray:
                     axis=-1).reshape(-1, 4)
 
 
+@contextmanager
+def _query_in_a_thread(sc, g: np.ndarray):
+    """``(pool, query thread, answer list, want)``: a two-process oracle (helper ready) asking
+    robot 1's ``g`` in a thread just started, and what one process answers."""
+    with RewardOracle(sc, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, g)
+    with RewardOracle(sc, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        pool = two._pool
+        assert pool is not None
+        answer: list[np.ndarray] = []
+        query = threading.Thread(target=lambda: answer.append(two.densities(1, g)), daemon=True)
+        query.start()
+        yield pool, query, answer, want
+
+
 def test_pieces_and_answers_larger_than_a_socket_buffer_do_not_deadlock(split, monkeypatch):
     # Two pieces at the helper at a time: a piece (7,200 poses, 230 KB) and its answer (7,200 x 25
     # int64, 1.4 MB) each exceed what a socket buffer holds, so one thread writing the next piece
@@ -199,15 +216,7 @@ def test_pieces_and_answers_larger_than_a_socket_buffer_do_not_deadlock(split, m
         socket.SOL_SOCKET, socket.SO_RCVBUF) // 2
     a.close()
     b.close()
-    with RewardOracle(split, cache_dir=False, quiet=True) as one:
-        want = one.densities(1, g)
-    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
-        assert two.wait_for_render_helper()
-        pool = two._pool
-        assert pool is not None
-        answer: list[np.ndarray] = []
-        query = threading.Thread(target=lambda: answer.append(two.densities(1, g)), daemon=True)
-        query.start()
+    with _query_in_a_thread(split, g) as (pool, query, answer, want):
         query.join(timeout=120)  # it takes a few seconds; a deadlock would never end
         stuck = query.is_alive()
         if stuck:  # end the helper so that the query (and the test run) can finish
@@ -243,15 +252,7 @@ def test_a_helper_killed_in_the_middle_of_a_query_leaves_its_pieces_to_this_proc
     # blocked on it): the query must still end, with every piece rendered here instead
     caplog.set_level(logging.WARNING, logger="greedy_perspectives.oracle")
     g = _whole_steps(split, tuple(range(2, 10)))  # 57,600 states: pieces of 1,800
-    with RewardOracle(split, cache_dir=False, quiet=True) as one:
-        want = one.densities(1, g)
-    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
-        assert two.wait_for_render_helper()
-        pool = two._pool
-        assert pool is not None
-        answer: list[np.ndarray] = []
-        query = threading.Thread(target=lambda: answer.append(two.densities(1, g)), daemon=True)
-        query.start()
+    with _query_in_a_thread(split, g) as (pool, query, answer, want):
         deadline = time.monotonic() + 60
         while pool.jobs_there < 2 and query.is_alive() and time.monotonic() < deadline:
             time.sleep(0.005)
