@@ -203,18 +203,17 @@ def make_figures(out: Path, data: ReportData, scenarios: dict[str, Scenario], re
 
 
 def _made(out: Path, make: Callable[[], Path | None]) -> str:
-    """``make()``'s path relative to ``out``, NOT_RUN for None, or ``"failed: <error>"`` (a broken
-    figure must not lose the report)."""
+    """:func:`_shown` of ``make()``, or ``"failed: <error>"`` (a broken figure must not lose the
+    report)."""
     try:
-        p = make()
-        return NOT_RUN if p is None else os.path.relpath(p, out).replace(os.sep, "/")
+        return _shown(out, make())
     except Exception as exc:
         return f"failed: {type(exc).__name__}: {exc}"
 
 
-def _given(path: Path) -> Path:
-    """``path`` (a worker's drawn animation, handed to :func:`_made`)."""
-    return path
+def _shown(out: Path, path: Path | None) -> str:
+    """``path`` relative to ``out`` (``/``-separated), or NOT_RUN for None."""
+    return NOT_RUN if path is None else os.path.relpath(path, out).replace(os.sep, "/")
 
 
 class _AnimationPool:
@@ -250,7 +249,7 @@ class _AnimationPool:
             got = next(self._outcomes)
             which = self.drawn[len(self._got)]
             self._got[which] = (f"failed: {got.error}" if got.error is not None
-                                else _made(out, partial(_given, got.value)))
+                                else _shown(out, got.value))
         return self._got[name]
 
     def close(self) -> None:
