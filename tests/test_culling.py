@@ -300,3 +300,4 @@ def test_cells_in_the_capsule_from_the_eye_to_the_actor_are_kept():
                      dtype=np.float32)
     keep = relevant_cells(np.array([[0.5, 0.5, 5.0]]), np.array([[9.5, 0.5]]), np.array([0.5]), cells, 1.0)
     assert keep.tolist() == [[True, True, False, True, False, False]]
+

@@ -629,6 +629,55 @@ def test_pass_stats_count_views_passes_map_draws_and_pixels(make_renderer):
         assert s.plan_seconds == 0.0 and s.draw_seconds == 0.0
 
 
+def test_a_pass_draws_no_map_cell_that_cannot_reach_its_scissor(make_renderer):
+    # A cell on the way from the eye (10.5, 2, 1.25), looking along +y, to an actor 10 m ahead.
+    # 0.3 m tall, its top projects about 44 px below the actor's rectangle: it lies between
+    # them in plan (relevant_cells keeps it) but no pass draws it. 1.2 m tall, it hides the
+    # actor's lower part and is drawn.
+    from greedy_perspectives.render.culling import relevant_cells
+
+    pose = np.array([[10.5, 2.0, 1.25, 0.0]])
+    actor = box_actor("a", [10.5, 12.0, 0.0])
+    seen = {}
+    for height in (0.3, 1.2):
+        hm = np.zeros((20, 20))
+        hm[10, 6] = height
+        geo = geometry(hm, [actor])
+        assert relevant_cells(pose[:, :3], geo.actor_corners[0].mean(axis=1)[:, :2], np.array([0.75]),
+                              geo.cells, geo.grid_size).all()
+        with make_renderer(geo) as r:
+            fast = r.counts(SMALL, pose, 0)
+            assert np.array_equal(fast, r.counts(SMALL, pose, 0, reference=True))
+            seen[height] = (r.stats.passes, r.stats.map_draws, int(fast.sum()))
+    assert seen[0.3][:2] == (1, 0) and seen[1.2][:2] == (1, 1)
+    assert 0 < seen[1.2][2] < seen[0.3][2]
+
+
+def test_a_pass_draws_the_run_of_actors_whose_rectangles_meet_its_scissor(make_renderer):
+    # Three actors 10 m ahead at x = 4, 10.5 and 17, each in a pass of its own (their rectangles
+    # are far apart), and a fourth right behind the middle one that it partly hides: the middle
+    # pass draws actors 1 and 2 (and the hidden part stays hidden), the others one actor each.
+    from greedy_perspectives.camera import mvp_matrices
+    from greedy_perspectives.render.culling import cull_views, scissor_units
+    from greedy_perspectives.render.draws import actor_ranges, unit_arrays
+
+    actors = [box_actor("left", [4.0, 12.0, 0.0]), box_actor("mid", [10.5, 12.0, 0.0]),
+              box_actor("behind", [10.9, 13.5, 0.0], height=3.0), box_actor("right", [17.0, 12.0, 0.0])]
+    geo = geometry(np.zeros((20, 20)), actors)
+    pose = np.array([[10.5, 2.0, 1.25, 0.0]])
+    with make_renderer(geo) as r:
+        fast = r.counts(SMALL, pose, 0)
+        assert np.array_equal(fast, r.counts(SMALL, pose, 0, reference=True))
+        cull = cull_views(mvp_matrices(SMALL, pose), geo.actor_corners[0], SMALL.render_size, SMALL.near)
+        ks, scissors = unit_arrays(scissor_units(cull.actor_rects, cull.actor_visible))
+        ranges = actor_ranges(r._actor_vertex_start, ks, scissors, cull.actor_visible, cull.actor_rects)
+    per_actor = 36  # a box: 12 triangles
+    assert sorted(map(tuple, ranges.tolist())) == [(0, per_actor), (per_actor, 2 * per_actor),
+                                                   (3 * per_actor, per_actor)]
+    for a in range(4):
+        assert fast[0, geo.face_actor == a].sum() > 0  # every actor is seen, the one behind in part
+
+
 def test_ids_and_image_are_top_row_first_and_image_differs_exactly_where_the_actor_is(make_renderer):
     with make_renderer(_box_scene(True)) as r:
         ids0 = r.ids(SMALL, BOX_POSE, 0)

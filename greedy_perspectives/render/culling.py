@@ -349,3 +349,4 @@ def relevant_cells(eyes: np.ndarray, centres: np.ndarray, radii: np.ndarray, cel
     for a in range(1, len(reach)):
         out |= dist[:, a] <= reach[a]
     return out
+

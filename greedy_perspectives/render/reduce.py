@@ -1,7 +1,7 @@
 """The planning path's two reductions: per-(view, face) pixel counts from a batch's scissored passes.
 
 A batch's passes are ``units``: ``(k, rect)`` with view index ``k`` and ``rect = (x, y, w, h)`` px
-in the bound ID target; ``draw(k, rect)`` clears that rectangle and draws view ``k`` into it. The
+in the bound ID target; ``draw(i)`` clears the rectangle of unit ``i`` and draws its view into it. The
 ID of a pixel is the view's base plus face + 1 (``_ViewTable``), so a whole batch reduces at once.
 Both return ``(n_views, n_faces + 1) int64`` counts, column 0 the pixels no face covers, and give
 the same numbers (tests/test_renderer.py):
@@ -31,7 +31,7 @@ HOST_PIXELS = 1 << 22  # pixels: the read-back buffer (4 Mpx, 16 MB) before a bi
 
 Rect = tuple[int, int, int, int]  # x, y, width, height px
 Unit = tuple[int, Rect]  # (view, rect)
-Draw = Callable[[int, Rect], None]  # draw(view, rect): clear rect and draw that view's pass into it
+Draw = Callable[[int], None]  # draw(i): clear unit i's rect and draw its view's pass into it
 
 
 @dataclass
@@ -77,12 +77,12 @@ class Readback:
         if len(self.host) < biggest:
             self.host = np.empty(max(HOST_PIXELS, biggest), dtype=np.uint32)
         host, fill = self.host, 0
-        for k, rect in units:
+        for i, (_, rect) in enumerate(units):
             area = rect[2] * rect[3]
             if fill + area > len(host):
                 total += np.bincount(host[:fill], minlength=n_views * nf1)
                 fill = 0
-            draw(k, rect)
+            draw(i)
             fbo.read_into(host, viewport=rect, components=1, dtype="u4", write_offset=fill * 4)
             fill += area
         if fill:
@@ -98,8 +98,8 @@ def reduce_compute(ctx: moderngl.Context, prog: moderngl.ComputeShader, color: m
         ssbo.clear()
         color.bind_to_image(0, read=True, write=False)
         ssbo.bind_to_storage_buffer(1)
-        for k, rect in units:
-            draw(k, rect)
+        for i, (_, rect) in enumerate(units):
+            draw(i)
             prog["rect"].value = rect
             prog.run(group_x=math.ceil(rect[2] / 16), group_y=math.ceil(rect[3] / 16))
             ctx.memory_barrier()

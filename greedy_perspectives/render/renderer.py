@@ -11,9 +11,11 @@ Two paths give identical counts (``tests/test_renderer.py`` checks it on every p
   counted with ``np.bincount``; the plain method, kept as the ground truth and the benchmark's
   "naive" baseline.
 - the planning path: views that cannot see an actor are culled on the CPU
-  (:mod:`.culling`); the others are drawn inside a scissor rectangle around the actors'
-  projection, with map boxes outside it or behind the actors and box faces turned away from the
-  eye skipped in the geometry shader, and only that rectangle is reduced, either by reading it
+  (:mod:`.culling`); the others are drawn inside scissor rectangles around the actors'
+  projection. Each such pass draws only the map cells that may reach its scissor in front of the
+  actors (tested on the CPU, so a pass with none makes no map draw) and the run of actors whose
+  rectangles meet it; the geometry shader skips boxes outside the view's rectangle or behind the
+  actors and box faces turned away from the eye. Only the rectangle is reduced, either by reading it
   back and counting with numpy (``reduction="readback"``, the default: fastest on llvmpipe) or by
   a compute shader adding into a storage buffer (``reduction="compute"``); both are :mod:`.reduce`.
 
@@ -43,7 +45,8 @@ from ..camera import mvp_matrices
 from ..geometry import SceneGeometry
 from ..scenario import Camera
 from .context import GLContext, create_context
-from .culling import cull_views, hidden_actors, occluder_boxes, relevant_cells, scissor_units
+from .culling import cull_views, hidden_actors, occluder_boxes, scissor_units
+from .draws import actor_ranges, pass_cells, unit_arrays
 from .images import ImagePainter
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
@@ -150,6 +153,10 @@ class Renderer:
 
         tris = geo.actor_triangles  # (T, n_tri, 3, 3)
         self.n_actor_vertices = tris.shape[1] * 3
+        # actor a's triangles are rows start[a] / 3 .. start[a + 1] / 3 of a step (actor by actor)
+        tri_actor = geo.face_actor[geo.triangle_face]
+        assert (np.diff(tri_actor) >= 0).all(), "actor triangles must be laid out actor by actor"
+        self._actor_vertex_start = 3 * np.searchsorted(tri_actor, np.arange(geo.n_actors + 1))  # (A + 1,)
         pos = self._keep(ctx.buffer(np.ascontiguousarray(tris, dtype="f4").tobytes()))
         ids = np.repeat(geo.triangle_face + 1, 3).astype("u4")
         id_buf = self._keep(ctx.buffer(np.tile(ids, geo.horizon).tobytes()))
@@ -294,15 +301,17 @@ class Renderer:
         h[on] = hm[ij[on, 0], ij[on, 1]]
         return on & (poses[:, 2] > 0) & (poses[:, 2] < h)
 
-    def _draw_actors(self, view: int, t: int) -> None:
+    def _draw_actors(self, view: int, t: int, first: int = 0, vertices: int | None = None) -> None:
         # Actor meshes are closed and wound counter-clockwise from outside: culling their back
         # faces keeps a face turned away (the bottom, say) from winning a depth tie on a
         # silhouette edge. The map is never culled (a camera by a wall must not see through it).
         # The polygon offset makes an actor face win a depth tie against a coplanar map face.
+        # ``first``, ``vertices``: a range of step t's actor vertices (default: every actor).
         self.ctx.enable(moderngl.CULL_FACE)
         self.ctx.polygon_offset = ACTOR_DEPTH_OFFSET
         self.actor_prog["view"].value = view
-        self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices, first=t * self.n_actor_vertices)
+        self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices if vertices is None else vertices,
+                              first=t * self.n_actor_vertices + first)
         self.ctx.polygon_offset = (0.0, 0.0)
         self.ctx.disable(moderngl.CULL_FACE)
 
@@ -359,29 +368,17 @@ class Renderer:
         self.table.texture.use(0)
         self.map_prog["cull"].value = 1
 
-        # map cells that may occlude an actor, per distinct eye position (shared by its headings)
-        first = count = None
-        if self.n_cells:
-            uniq, inv = np.unique(eyes, axis=0, return_inverse=True)
-            inv = inv.reshape(-1)
-            rel = relevant_cells(uniq, self._actor_centres[t], self._actor_radii[t], self.geometry.cells,
-                                 self.geometry.grid_size)  # (P, C)
-            pos_index, cell_index = np.nonzero(rel)
-            per_pos = np.bincount(pos_index, minlength=len(uniq))
-            starts = np.concatenate([[0], np.cumsum(per_pos)[:-1]])
-            self._cell_index.orphan(max(4 * len(cell_index), 4))
-            if len(cell_index):
-                self._cell_index.write(cell_index.astype("u4").tobytes())
-            first, count = starts[inv], per_pos[inv]
-
         # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
         # pixels can count; hidden actors' pixels are provably zero).
         units = scissor_units(cull.actor_rects[idx], shown[idx])
+        ks, scissors = unit_arrays(units)
+        actors = actor_ranges(self._actor_vertex_start, ks, scissors, cull.actor_visible[idx], cull.actor_rects[idx])
+        cells = self._map_cells(ks, scissors, mvp[idx], cull.max_w[idx], eyes, t, size)
         drawing = time.perf_counter()
         target.fbo.use()
 
-        def draw(k: int, rect: tuple[int, int, int, int]) -> None:
-            self._draw_view(target, k, rect, first, count, t)
+        def draw(i: int) -> None:
+            self._draw_view(target, units[i], cells[i], actors[i], t)
 
         if self.reduction == "compute":
             assert isinstance(target.color, moderngl.Texture) and self._count_prog is not None
@@ -390,17 +387,33 @@ class Renderer:
             counts = self._readback(target.fbo, len(idx), self.n_faces + 1, units, draw)
         self.ctx.scissor = None
         out[idx] = counts[:, 1:]
-        map_draws = 0 if count is None else int(np.count_nonzero(count[[k for k, _ in units]]))
+        map_draws = int(np.count_nonzero(cells[:, 1]))
         self.stats.add(len(poses), len(idx), units, map_draws, drawing - started, time.perf_counter() - drawing)
         return out
 
-    def _draw_view(self, target: _Target, k: int, rect, first, count, t: int) -> None:
+    def _map_cells(self, ks: np.ndarray, scissors: np.ndarray, mvp: np.ndarray, max_w: np.ndarray,
+                   eyes: np.ndarray, t: int, size: tuple[int, int]) -> np.ndarray:
+        """:func:`~.draws.pass_cells` of the passes at step ``t``, their cell indices written to
+        the index buffer the map subset is drawn from: ``(u, 2)`` first index and count per pass."""
+        out = np.zeros((len(ks), 2), dtype=np.int64)
+        if not self.n_cells:
+            return out
+        geo = self.geometry
+        out, cell = pass_cells(ks, scissors, mvp, max_w, eyes, self._actor_centres[t], self._actor_radii[t],
+                               geo.cells, geo.grid_size, size)
+        self._cell_index.orphan(max(4 * len(cell), 4))
+        if len(cell):
+            self._cell_index.write(cell.astype("u4").tobytes())
+        return out
+
+    def _draw_view(self, target: _Target, unit, cells, actors, t: int) -> None:
+        k, rect = unit
         self.ctx.scissor = rect
         target.fbo.clear(depth=1.0)
-        if count is not None and count[k]:
+        if cells[1]:
             self.map_prog["view"].value = k
-            self.map_subset_vao.render(moderngl.POINTS, vertices=int(count[k]), first=int(first[k]))
-        self._draw_actors(k, t)
+            self.map_subset_vao.render(moderngl.POINTS, vertices=int(cells[1]), first=int(cells[0]))
+        self._draw_actors(k, t, int(actors[0]), int(actors[1]))
 
     # -- images ---------------------------------------------------------------------------------
 
