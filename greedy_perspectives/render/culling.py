@@ -72,8 +72,10 @@ def sphere_outside(mvp: np.ndarray, corners: np.ndarray, near: float) -> np.ndar
     r0, r1, r3 = mvp[:, 0], mvp[:, 1], mvp[:, 3]  # (n, 4) rows of clip x, y, w
     planes = np.stack([r3 - r0, r3 + r0, r3 - r1, r3 + r1, r3], axis=1)  # (n, 5, 4): plane . (p, 1) >= 0 inside
     planes[:, 4, 3] -= _near_eps(near)
-    norm = np.sqrt((planes[..., :3] ** 2).sum(axis=-1))  # (n, 5)
-    dist = planes[..., :3] @ centre.T + planes[..., 3:4]  # (n, 5, A)
+    px, py, pz = planes[..., 0], planes[..., 1], planes[..., 2]
+    norm = np.sqrt(px * px + py * py + pz * pz)  # (n, 5): the sum a last axis of 3 gives, faster
+    # (n, 5, A) as one matrix product (a batched product of (5, 3) matrices is far slower)
+    dist = (planes[..., :3].reshape(-1, 3) @ centre.T).reshape(len(mvp), 5, len(centre)) + planes[..., 3:4]
     return (dist < -radius[None, None, :] * norm[..., None]).any(axis=1)
 
 
@@ -81,30 +83,33 @@ def _cull_corners(mvp: np.ndarray, corners: np.ndarray, size: tuple[int, int], n
     """The corner test of :func:`cull_views` (module doc) on every view."""
     n = len(mvp)
     width, height = size
+    n_actors = len(corners)
     hom = np.concatenate([corners, np.ones(corners.shape[:-1] + (1,))], axis=-1)  # (A, 8, 4)
-    clip = np.matmul(hom[None], np.transpose(mvp, (0, 2, 1))[:, None])  # (n, A, 8, 4)
-    w = clip[..., 3]
+    # one matrix product for all views (a batched product of 4 x 4 matrices is ten times
+    # slower), laid out (n, clip x y z w, A, 8) so each component is a contiguous (n, A, 8) array
+    clip = (mvp.reshape(n * 4, 4) @ hom.reshape(-1, 4).T).reshape(n, 4, n_actors, 8)
+    cx, cy, w = clip[:, 0], clip[:, 1], clip[:, 3]
     near_eps = _near_eps(near)
     d = w - near_eps
     front = d > 0  # (n, A, 8)
 
     big = np.inf
     with np.errstate(divide="ignore", invalid="ignore"):
-        ndc = clip[..., :2] / w[..., None]  # (n, A, 8, 2)
-    ndc = np.where(front[..., None], ndc, np.nan)
-    lo = np.fmin.reduce(ndc, axis=2)  # (n, A, 2): nan only where no corner is in front
-    hi = np.fmax.reduce(ndc, axis=2)
+        nx, ny = np.where(front, cx / w, np.nan), np.where(front, cy / w, np.nan)  # (n, A, 8)
+    # (n, A, 2): nan only where no corner is in front
+    lo = np.stack([np.fmin.reduce(nx, axis=2), np.fmin.reduce(ny, axis=2)], axis=-1)
+    hi = np.stack([np.fmax.reduce(nx, axis=2), np.fmax.reduce(ny, axis=2)], axis=-1)
     # Boxes crossing the near plane: their edges' crossing points bound the visible part too.
     # Few views have one, so the 12 edges are computed for those (view, actor) pairs only.
     mixed = front.any(axis=2) & ~front.all(axis=2)  # (n, A)
     if mixed.any():
-        c, dd = clip[mixed], d[mixed]  # (m, 8, 4), (m, 8)
-        p, q = c[:, _EDGES[:, 0]], c[:, _EDGES[:, 1]]  # (m, 12, 4)
+        c, dd = np.stack([cx[mixed], cy[mixed], w[mixed]], axis=-1), d[mixed]  # (m, 8, 3): x, y, w; (m, 8)
+        p, q = c[:, _EDGES[:, 0]], c[:, _EDGES[:, 1]]  # (m, 12, 3)
         dp, dq = dd[:, _EDGES[:, 0]], dd[:, _EDGES[:, 1]]
         crossing = (dp > 0) != (dq > 0)
         with np.errstate(divide="ignore", invalid="ignore"):
             x = p + (dp / (dp - dq))[..., None] * (q - p)
-            e = np.where(crossing[..., None], x[..., :2] / x[..., 3:4], np.nan)  # (m, 12, 2)
+            e = np.where(crossing[..., None], x[..., :2] / x[..., 2:3], np.nan)  # (m, 12, 2)
         lo[mixed] = np.fmin(lo[mixed], np.fmin.reduce(e, axis=1))
         hi[mixed] = np.fmax(hi[mixed], np.fmax.reduce(e, axis=1))
     lo = np.where(np.isnan(lo), big, lo)
