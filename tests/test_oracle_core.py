@@ -436,8 +436,6 @@ def test_code_files_cover_every_package_module_the_renderer_uses():
                 "rewards.py", "oracle/protocol.py",  # reward maths on top of answers; the interface types
                 "oracle/store.py",  # the chunk file format: its own magic and header checks
                 "oracle/pool.py",  # runs renderer.py's counts in a second process (test_oracle_pool.py: equal)
-                "rowsets.py",  # which rows share an actor pose set: no cached entry depends on it (posed
-                # tables stay in memory; a stored set's rows read the step's own entries)
                 "oracle/key.py"}  # the cache key itself (CODE_FILES, code_digest): decides no answer
     root = Path(greedy_perspectives.__file__).parent
     for name in CODE_FILES:

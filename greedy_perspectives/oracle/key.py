@@ -22,12 +22,13 @@ RENDERER_VERSION = "2"
 #: The package's Python sources that decide a density answer (camera matrices, the drawn
 #: geometry, CPU culling, what each scissored pass draws, the GL renderer, its targets and
 #: readback, the count-to-density step in oracle/core.py and oracle/posed.py, the memo's pose keys
-#: and the tables its chunks are loaded into, oracle/tables.py): their text is part of the cache key.
+#: and the tables its chunks are loaded into, oracle/tables.py, and rowsets.py, which groups a
+#: query's pose sets and the renderer's eye positions): their text is part of the cache key.
 #: Any edit of them, comments included, starts a new cache (conservative: a stale answer is worse
 #: than a re-render).
 CODE_FILES = ("camera.py", "geometry.py", "render/culling.py", "render/draws.py", "render/renderer.py",
               "render/targets.py", "render/reduce.py", "oracle/core.py", "oracle/memo.py", "oracle/posed.py",
-              "oracle/tables.py")
+              "oracle/tables.py", "rowsets.py")
 
 
 def _package_root() -> Traversable:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..rowsets import row_sets
 from .culling import relevant_cells
 
 __all__ = ["unit_arrays", "actor_ranges", "pass_cells", "boxes_in_passes"]
@@ -63,11 +64,12 @@ def pass_cells(ks: np.ndarray, scissors: np.ndarray, mvp: np.ndarray, max_w: np.
     Passes as :func:`actor_ranges`; ``mvp (n, 4, 4)``, ``max_w (n,)`` (:class:`~.culling.ViewCull`)
     and ``eyes (n, 3)`` m of the batch's drawn views; ``centres (A, 2)``, ``radii (A,)`` m: the
     actors' footprints at the step; ``cells (C, 3)`` ``i, j, height`` of the map, ``grid_size`` m.
-    :func:`~.culling.relevant_cells` runs once per distinct eye position (shared by its headings).
+    :func:`~.culling.relevant_cells` runs once per distinct eye position (shared by its headings;
+    :func:`~greedy_perspectives.rowsets.row_sets` groups them).
     """
-    uniq, inv = np.unique(eyes, axis=0, return_inverse=True)
+    uniq, inv = row_sets(eyes)
     rel = relevant_cells(uniq, centres, radii, cells, grid_size)  # (P, C)
-    pass_of, cell = np.nonzero(rel[inv.reshape(-1)[ks]])
+    pass_of, cell = np.nonzero(rel[inv[ks]])
     c = cells[cell].astype(np.float64)
     lo = np.zeros((len(cell), 3))
     lo[:, :2] = c[:, :2] * grid_size

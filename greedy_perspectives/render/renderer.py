@@ -43,6 +43,7 @@ import numpy as np
 
 from ..camera import mvp_matrices
 from ..geometry import SceneGeometry
+from ..rowsets import row_sets
 from ..scenario import Camera
 from .context import GLContext, create_context
 from .culling import cull_views, hidden_actors, occluder_boxes, scissor_units
@@ -345,9 +346,9 @@ class Renderer:
         if self.occlusion_test and len(self.occluders) and cull.visible.any():
             # the test depends on the eye position only: run it once per distinct position
             cand = np.flatnonzero(cull.visible)
-            uniq, inv = np.unique(eyes_all[cand], axis=0, return_inverse=True)
+            uniq, inv = row_sets(eyes_all[cand])
             hidden = hidden_actors(uniq, self.geometry.actor_corners[t], self.occluders,
-                                   min_distance=near_reach(camera))[inv.reshape(-1)]
+                                   min_distance=near_reach(camera))[inv]
             shown = shown.copy()
             shown[cand] &= ~hidden
         idx = np.flatnonzero(shown.any(axis=1))
