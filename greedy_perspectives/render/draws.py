@@ -14,7 +14,8 @@ pixels are those of a draw of everything) and both are made on the CPU, in numpy
   even when every box it is given is culled in the shader.
 
 Shapes: ``u`` passes, ``n`` drawn views of the batch, ``A`` actors, ``C`` map cells, ``m``
-(pass, cell) pairs. Pixel rectangles are ``x, y, width, height`` px, origin bottom left.
+(pass, cell) pairs. Scissors are ``x, y, width, height`` px and culling rectangles ``x0, y0,
+x1, y1`` px (the last row and column excluded), origin bottom left.
 """
 
 from __future__ import annotations
@@ -44,8 +45,8 @@ def actor_ranges(vertex_start: np.ndarray, ks: np.ndarray, scissors: np.ndarray,
 
     ``vertex_start (A + 1,)``: actor ``a``'s vertices are ``vertex_start[a] .. vertex_start[a + 1]``
     of a step; ``actor_visible (n, A) bool``, ``actor_rects (n, A, 4) int64`` x0, y0, x1, y1 px:
-    :class:`~.culling.ViewCull`'s rows of the batch's drawn views. A pass that meets no actor's
-    rectangle (none does: each covers a shown actor) would draw them all."""
+    :class:`~.culling.ViewCull`'s rows of the batch's drawn views. A pass whose scissor met no
+    actor's rectangle would draw every actor; there is none, as each pass covers a shown actor."""
     a, r = actor_rects[ks], scissors  # (u, A, 4), (u, 4)
     meets = (actor_visible[ks] & (a[..., 0] < (r[:, 0] + r[:, 2])[:, None]) & (a[..., 2] > r[:, 0:1])
              & (a[..., 1] < (r[:, 1] + r[:, 3])[:, None]) & (a[..., 3] > r[:, 1:2]))
