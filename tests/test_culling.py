@@ -12,13 +12,16 @@ import pytest
 
 from greedy_perspectives.camera import mvp_matrices
 from greedy_perspectives.render.culling import (
+    ViewCull,
     _cull_corners,
     cull_views,
     disjoint_cover,
     hidden_actors,
+    near_reach,
     occluder_boxes,
     relevant_cells,
     scissor_units,
+    shown_actors,
     sphere_outside,
 )
 from greedy_perspectives.scenario import Camera
@@ -247,6 +250,23 @@ def test_boxes_closer_than_min_distance_are_not_used():
     eye = np.array([[5.0, 4.9, 1.0]])  # 0.1 m in front of the wall
     assert hidden_actors(eye, ACTOR, WALL).tolist() == [[True]]
     assert hidden_actors(eye, ACTOR, WALL, min_distance=0.2).tolist() == [[False]]
+
+
+def test_shown_actors_are_the_visible_ones_not_hidden_from_their_eye():
+    # Four views, two eyes (each twice, grouped once): from behind the wall the actor is hidden,
+    # from above it is shown; a view that cannot see the actor at all shows nothing.
+    eyes = np.array([[5.0, 0.0, 1.0], [5.0, 0.0, 20.0], [5.0, 0.0, 1.0], [5.0, 0.0, 20.0]])
+    visible = np.array([True, True, True, False])
+    c = ViewCull(visible=visible, actor_visible=visible[:, None].copy(), actor_rects=np.zeros((4, 1, 4), np.int64),
+                 rects=np.zeros((4, 4), np.int64), max_w=np.zeros(4))
+    assert shown_actors(c, eyes, ACTOR, WALL, 0.0).tolist() == [[False], [True], [False], [False]]
+    assert shown_actors(c, eyes, ACTOR, WALL[:0], 0.0).tolist() == visible[:, None].tolist()  # no boxes
+    assert c.actor_visible.tolist() == visible[:, None].tolist()  # not changed in place
+
+
+def test_near_reach_is_the_distance_to_the_near_rectangles_corner_with_its_margin():
+    cam = Camera(500.0, 800, 600, math.pi / 2, render_scale=1.0, near=0.1)
+    assert near_reach(cam) == pytest.approx(0.1 * math.sqrt(1 + 0.8 ** 2 + 0.6 ** 2) * 1.01 + 1e-4, rel=1e-12)
 
 
 def plain_hidden(eyes, corners, boxes, margin=0.01, min_distance=0.0):

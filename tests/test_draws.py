@@ -6,9 +6,10 @@ reference (tests/test_renderer.py)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from greedy_perspectives.camera import mvp_matrices
-from greedy_perspectives.render.draws import actor_ranges, boxes_in_passes, unit_arrays
+from greedy_perspectives.render.draws import actor_ranges, boxes_in_passes, rect_ndc, unit_arrays
 
 from .test_culling import CAM, SIZE, _box_points
 
@@ -96,3 +97,11 @@ def test_a_pass_draws_the_run_from_the_first_to_the_last_actor_its_scissor_meets
                    [0, 48],  # columns 9..20 meet actor 0's last column and actor 1's first
                    [0, 84],  # columns 10..19 meet none of them: every actor (never asked for)
                    [0, 48]]  # actor 2 is not in view: actors 0 and 1
+
+
+def test_rect_ndc_maps_pixel_edges_to_minus_one_and_one_and_grows_each_side():
+    rects = np.array([[0, 0, 800, 600], [200, 150, 400, 300]])
+    assert rect_ndc(rects, SIZE).tolist() == [[-1.0, -1.0, 1.0, 1.0], [-0.5, -0.5, 0.5, 0.5]]
+    # 4 px on each side: x 196 .. 604 of 800, y 146 .. 454 of 600
+    assert rect_ndc(rects[1:], SIZE, grow=4.0)[0].tolist() == pytest.approx([-0.51, -0.51 - 1 / 300, 0.51,
+                                                                           0.51 + 1 / 300], rel=1e-12)

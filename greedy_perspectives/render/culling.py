@@ -16,8 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..rowsets import row_sets
+
 __all__ = ["ViewCull", "cull_views", "sphere_outside", "disjoint_cover", "scissor_units", "occluder_boxes",
-           "hidden_actors", "relevant_cells"]
+           "hidden_actors", "shown_actors", "relevant_cells", "near_reach"]
 
 # The 12 edges of a box whose corner k has bit 0 = x, bit 1 = y, bit 2 = z.
 _EDGES = np.array([(a, a | bit) for bit in (1, 2, 4) for a in range(8) if not a & bit], dtype=np.int64)
@@ -32,6 +34,14 @@ class ViewCull:
     actor_rects: np.ndarray  # (n, n_actors, 4) int64 pixel bounds x0, y0, x1, y1 of each visible actor
     rects: np.ndarray  # (n, 4) int64 pixel rectangles x, y, width, height of their union (0 if not visible)
     max_w: np.ndarray  # (n,) float64 clip w of the farthest visible actor corner, plus a margin
+
+
+def near_reach(camera) -> float:
+    """Distance from the eye to the corners of the near-plane rectangle of ``camera`` (a
+    :class:`~greedy_perspectives.scenario.Camera`), with a small margin: a point of the view
+    frustum closer than this to the eye may be clipped by the near plane."""
+    tx, ty = camera.width / (2.0 * camera.focal), camera.height / (2.0 * camera.focal)
+    return camera.near * math.sqrt(1.0 + tx * tx + ty * ty) * 1.01 + 1e-4
 
 
 def _near_eps(near: float) -> float:
@@ -305,6 +315,22 @@ def hidden_actors(eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray, marg
         hit = ((tmin <= tmax) & (tmax >= 0.0) & (tmin <= 1.0)).all(axis=1)  # (p,) every corner
         out[s + ie[hit], ia[hit]] = True
     return out
+
+
+def shown_actors(cull: ViewCull, eyes: np.ndarray, corners: np.ndarray, boxes: np.ndarray,
+                 min_distance: float) -> np.ndarray:
+    """``(n, n_actors) bool``: the actors that may cover a pixel of each view (``cull``) and are not
+    :func:`hidden_actors` behind one of ``boxes`` from ``eyes (n, 3)`` m (``corners``,
+    ``min_distance``: as there). The occlusion test depends on the eye only, so it runs once per
+    distinct eye position (:func:`~greedy_perspectives.rowsets.row_sets` groups them)."""
+    shown = cull.actor_visible
+    if not len(boxes) or not cull.visible.any():
+        return shown
+    cand = np.flatnonzero(cull.visible)
+    uniq, inv = row_sets(eyes[cand])
+    shown = shown.copy()
+    shown[cand] &= ~hidden_actors(uniq, corners, boxes, min_distance=min_distance)[inv]
+    return shown
 
 
 def _segment_meets(e: np.ndarray, c: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

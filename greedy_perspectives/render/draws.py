@@ -25,7 +25,7 @@ import numpy as np
 from ..rowsets import row_sets
 from .culling import relevant_cells
 
-__all__ = ["unit_arrays", "actor_ranges", "pass_cells", "boxes_in_passes"]
+__all__ = ["unit_arrays", "rect_ndc", "actor_ranges", "pass_cells", "boxes_in_passes"]
 
 
 def unit_arrays(units) -> tuple[np.ndarray, np.ndarray]:
@@ -33,6 +33,18 @@ def unit_arrays(units) -> tuple[np.ndarray, np.ndarray]:
     (``(view, (x, y, width, height))``, :func:`~.culling.scissor_units`)."""
     ks = np.fromiter((k for k, _ in units), dtype=np.int64, count=len(units))
     return ks, np.array([rect for _, rect in units], dtype=np.int64).reshape(-1, 4)
+
+
+def rect_ndc(rects: np.ndarray, size: tuple[int, int], grow: float = 0.0) -> np.ndarray:
+    """``(n, 4) float64`` NDC bounds ``x0, y0, x1, y1`` of pixel rectangles ``rects (n, 4)``
+    ``x, y, width, height`` in an image of ``size`` px, each side moved out by ``grow`` px."""
+    w, h = size
+    out = np.empty((len(rects), 4))
+    out[:, 0] = 2.0 * (rects[:, 0] - grow) / w - 1.0
+    out[:, 1] = 2.0 * (rects[:, 1] - grow) / h - 1.0
+    out[:, 2] = 2.0 * (rects[:, 0] + rects[:, 2] + grow) / w - 1.0
+    out[:, 3] = 2.0 * (rects[:, 1] + rects[:, 3] + grow) / h - 1.0
+    return out
 
 
 def actor_ranges(vertex_start: np.ndarray, ks: np.ndarray, scissors: np.ndarray, actor_visible: np.ndarray,
@@ -98,11 +110,7 @@ def boxes_in_passes(mvp: np.ndarray, rects: np.ndarray, max_w: np.ndarray, size:
     every actor corner loses every depth test against an actor fragment: leaving the box out
     changes no count.
     """
-    w, h = size
-    x0 = 2.0 * (rects[:, 0] - 0.25) / w - 1.0
-    x1 = 2.0 * (rects[:, 0] + rects[:, 2] + 0.25) / w - 1.0
-    y0 = 2.0 * (rects[:, 1] - 0.25) / h - 1.0
-    y1 = 2.0 * (rects[:, 1] + rects[:, 3] + 0.25) / h - 1.0
+    x0, y0, x1, y1 = rect_ndc(rects, size, grow=0.25).T
     cx, cy, cw = mvp[:, 0], mvp[:, 1], mvp[:, 3]  # (u, 4) rows of clip x, y, w
     # plane . (p, 1) < 0 at every corner: left of x0, right of x1, below y0, above y1, beyond max_w
     planes = np.stack([cx - x0[:, None] * cw, x1[:, None] * cw - cx, cy - y0[:, None] * cw,

@@ -34,7 +34,6 @@ change hands; a map face genuinely in front (1 cm is plenty) still hides the act
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 
@@ -43,11 +42,10 @@ import numpy as np
 
 from ..camera import mvp_matrices
 from ..geometry import SceneGeometry
-from ..rowsets import row_sets
 from ..scenario import Camera
 from .context import GLContext, create_context
-from .culling import cull_views, hidden_actors, occluder_boxes, scissor_units
-from .draws import actor_ranges, pass_cells, unit_arrays
+from .culling import cull_views, near_reach, occluder_boxes, scissor_units, shown_actors
+from .draws import actor_ranges, pass_cells, rect_ndc, unit_arrays
 from .images import ImagePainter
 from .palette import ACTOR_RGB
 from .programs import SHADER_FILES, shader_digest, shader_source
@@ -68,13 +66,6 @@ ACTOR_DEPTH_OFFSET = (0.0, -8.0)
 #: Colours of actors 0, 1, 2, ... in rendered images (RGB in 0..1; the one palette,
 #: :data:`.palette.ACTOR_RGB`); map shades are grey.
 ACTOR_COLORS = ACTOR_RGB
-
-
-def near_reach(camera: Camera) -> float:
-    """Distance from the eye to the corners of the near-plane rectangle (with a small margin):
-    a point of the view frustum closer than this to the eye may be clipped by the near plane."""
-    tx, ty = camera.width / (2.0 * camera.focal), camera.height / (2.0 * camera.focal)
-    return camera.near * math.sqrt(1.0 + tx * tx + ty * ty) * 1.01 + 1e-4
 
 
 def _current(method):
@@ -340,32 +331,19 @@ class Renderer:
         started = time.perf_counter()
         size = camera.render_size
         out = np.zeros((len(poses), self.n_faces), dtype=np.int64)
-        cull = cull_views(mvp, self.geometry.actor_corners[t], size, camera.near)
-        shown = cull.actor_visible  # (n, A): actors that may cover a pixel of the view
-        eyes_all = poses[:, :3]
-        if self.occlusion_test and len(self.occluders) and cull.visible.any():
-            # the test depends on the eye position only: run it once per distinct position
-            cand = np.flatnonzero(cull.visible)
-            uniq, inv = row_sets(eyes_all[cand])
-            hidden = hidden_actors(uniq, self.geometry.actor_corners[t], self.occluders,
-                                   min_distance=near_reach(camera))[inv]
-            shown = shown.copy()
-            shown[cand] &= ~hidden
+        corners = self.geometry.actor_corners[t]
+        cull = cull_views(mvp, corners, size, camera.near)
+        boxes = self.occluders if self.occlusion_test else self.occluders[:0]
+        shown = shown_actors(cull, poses[:, :3], corners, boxes, near_reach(camera))  # (n, A)
         idx = np.flatnonzero(shown.any(axis=1))
         if not len(idx):
             self.stats.add(len(poses), 0, (), 0, time.perf_counter() - started, 0.0)
             return out
         target = self._target(size)
-        w, h = size
-        rects = cull.rects[idx]  # union over frustum-visible actors, hidden ones included
-        ndc = np.empty((len(idx), 4))
-        ndc[:, 0] = 2.0 * rects[:, 0] / w - 1.0
-        ndc[:, 1] = 2.0 * rects[:, 1] / h - 1.0
-        ndc[:, 2] = 2.0 * (rects[:, 0] + rects[:, 2]) / w - 1.0
-        ndc[:, 3] = 2.0 * (rects[:, 1] + rects[:, 3]) / h - 1.0
-        eyes = eyes_all[idx]
-        self.table.upload(mvp[idx], ndc, eyes, cull.max_w[idx], id_stride=self.n_faces + 1,
-                          near_reach=near_reach(camera))
+        eyes = poses[idx, :3]
+        # the geometry shader culls against the union over frustum-visible actors, hidden ones included
+        self.table.upload(mvp[idx], rect_ndc(cull.rects[idx], size), eyes, cull.max_w[idx],
+                          id_stride=self.n_faces + 1, near_reach=near_reach(camera))
         self.table.texture.use(0)
         self.map_prog["cull"].value = 1
 
@@ -396,9 +374,8 @@ class Renderer:
                    eyes: np.ndarray, t: int, size: tuple[int, int]) -> np.ndarray:
         """:func:`~.draws.pass_cells` of the passes at step ``t``, their cell indices written to
         the index buffer the map subset is drawn from: ``(u, 2)`` first index and count per pass."""
-        out = np.zeros((len(ks), 2), dtype=np.int64)
         if not self.n_cells:
-            return out
+            return np.zeros((len(ks), 2), dtype=np.int64)
         geo = self.geometry
         out, cell = pass_cells(ks, scissors, mvp, max_w, eyes, self._actor_centres[t], self._actor_radii[t],
                                geo.cells, geo.grid_size, size)

@@ -40,7 +40,7 @@ class _ViewTable:
     Texels 0-3: the clip-from-world matrix columns; 4: the scissor rectangle in NDC
     (x0, y0, x1, y1); 5: the eye position and ``max_w``; 6: the view's ID base (its row times
     ``n_faces + 1``, exact in float32 below 2**24) and the near plane's reach (see
-    :func:`near_reach`). One upload per batch; each draw then sets a single integer uniform, and
+    :func:`~.culling.near_reach`). One upload per batch; each draw then sets a single integer uniform, and
     the ID image of every view holds ``base + face + 1``.
     """
 
