@@ -6,8 +6,13 @@
 // render/renderer.py), so an actor face wins a depth tie against a coplanar map face.
 in vec3 in_pos;
 in uint in_id;
-uniform sampler2D views;   // per-view table, see map.geom
-uniform int view;
+// The drawn view's row of the per-view table (see map.geom), bound per draw.
+layout(std140) uniform View {
+    mat4 mvp;      // clip from world
+    vec4 rect;     // scissor rectangle in NDC
+    vec4 eye_w;    // eye position, max_w
+    vec4 extra;    // ID base, near plane's reach
+};
 flat out uint v_id;
 #ifdef COLOR
 in vec3 in_color;
@@ -17,10 +22,8 @@ flat out vec3 v_normal;
 #endif
 
 void main() {
-    mat4 mvp = mat4(texelFetch(views, ivec2(0, view), 0), texelFetch(views, ivec2(1, view), 0),
-                    texelFetch(views, ivec2(2, view), 0), texelFetch(views, ivec2(3, view), 0));
     gl_Position = mvp * vec4(in_pos, 1.0);
-    v_id = in_id + uint(texelFetch(views, ivec2(6, view), 0).x);
+    v_id = in_id + uint(extra.x);
 #ifdef COLOR
     v_color = in_color;
     v_normal = in_normal;

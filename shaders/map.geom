@@ -16,11 +16,15 @@ layout(triangle_strip, max_vertices = 24) out;
 
 in vec3 v_cell[];
 
-// Per-view data, one row of 7 RGBA32F texels per view (see render/renderer.py, _ViewTable):
-// texels 0-3 the clip-from-world matrix columns, 4 the scissor rectangle in NDC (x0, y0, x1, y1),
-// 5 the eye position and max_w, 6 the view's ID base (x) and the near plane's reach (y).
-uniform sampler2D views;
-uniform int view;
+// The drawn view's row of the per-view table (render/targets.py, _ViewTable), bound per draw:
+// the clip-from-world matrix, the scissor rectangle in NDC (x0, y0, x1, y1), the eye position and
+// max_w, the view's ID base (x) and the near plane's reach (y).
+layout(std140) uniform View {
+    mat4 mvp;
+    vec4 rect;
+    vec4 eye_w;
+    vec4 extra;
+};
 uniform float grid;
 uniform int cull;
 
@@ -49,13 +53,8 @@ void quad(int a, int b, int c, int d, vec3 n) {
 }
 
 void main() {
-    mat4 mvp = mat4(texelFetch(views, ivec2(0, view), 0), texelFetch(views, ivec2(1, view), 0),
-                    texelFetch(views, ivec2(2, view), 0), texelFetch(views, ivec2(3, view), 0));
-    vec4 rect = texelFetch(views, ivec2(4, view), 0);
-    vec4 eye_w = texelFetch(views, ivec2(5, view), 0);
     vec3 eye = eye_w.xyz;
     float max_w = eye_w.w;
-    vec4 extra = texelFetch(views, ivec2(6, view), 0);
     id_base = uint(extra.x);
     float near_reach = extra.y;
     float x0 = v_cell[0].x * grid, x1 = x0 + grid;

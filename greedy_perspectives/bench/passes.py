@@ -19,7 +19,7 @@ bincounts); of the drawing, ``passes * (clear_read + draw) + map_draws * draw`` 
 prices of trivial passes explain and ``pixels * pixel`` the clear and read-back of the pixels;
 ``rest_us_per_pass`` is what is left per pass: the fragments of actor and map faces (at
 ``fragment_ns`` each, several per pixel where faces lie over each other), the geometry shader, the
-view table's fetches in the vertex shaders and the Python around each pass.
+vertex shaders and the Python around each pass.
 The shaders here are two lines each and inline: they measure the driver, not the renderer.
 """
 

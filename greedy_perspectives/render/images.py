@@ -21,6 +21,7 @@ import numpy as np
 from ..geometry import SceneGeometry
 from .palette import ACTOR_RGB
 from .programs import shader_source
+from .targets import _ViewTable
 
 __all__ = ["ImagePainter"]
 
@@ -47,7 +48,7 @@ class ImagePainter:
         self.actor_prog = keep(ctx.program(vertex_shader=shader_source("actor.vert", color),
                                            fragment_shader=shader_source("color.frag")))
         for prog in (self.map_prog, self.actor_prog):
-            prog["views"].value = 0
+            _ViewTable.attach(prog)  # the renderer binds view 0's row there
         self.map_prog["grid"].value = geo.grid_size
         self.map_prog["max_height"].value = float(max(geo.height_map.max(), 1e-6))
         self.map_prog["cull"].value = 0
@@ -87,10 +88,8 @@ class ImagePainter:
         fbo = self._target(size)
         fbo.use()
         fbo.clear(*SKY, depth=1.0)
-        self.actor_prog["view"].value = 0
         self.ground_vao.render(moderngl.TRIANGLES)
         if self.n_cells:
-            self.map_prog["view"].value = 0
             self.map_vao.render(moderngl.POINTS, vertices=self.n_cells)
         self.ctx.enable(moderngl.CULL_FACE)
         self.ctx.polygon_offset = depth_offset

@@ -127,7 +127,7 @@ class Renderer:
         self.actor_prog = self._keep(ctx.program(vertex_shader=src["actor.vert"], fragment_shader=src["id.frag"]))
         self.table = _ViewTable(ctx)
         for prog in (self.map_prog, self.actor_prog):
-            prog["views"].value = 0
+            self.table.attach(prog)
         self.map_prog["grid"].value = geo.grid_size
 
         self.n_cells = len(geo.cells)
@@ -293,7 +293,7 @@ class Renderer:
         h[on] = hm[ij[on, 0], ij[on, 1]]
         return on & (poses[:, 2] > 0) & (poses[:, 2] < h)
 
-    def _draw_actors(self, view: int, t: int, first: int = 0, vertices: int | None = None) -> None:
+    def _draw_actors(self, t: int, first: int = 0, vertices: int | None = None) -> None:
         # Actor meshes are closed and wound counter-clockwise from outside: culling their back
         # faces keeps a face turned away (the bottom, say) from winning a depth tie on a
         # silhouette edge. The map is never culled (a camera by a wall must not see through it).
@@ -301,7 +301,6 @@ class Renderer:
         # ``first``, ``vertices``: a range of step t's actor vertices (default: every actor).
         self.ctx.enable(moderngl.CULL_FACE)
         self.ctx.polygon_offset = ACTOR_DEPTH_OFFSET
-        self.actor_prog["view"].value = view
         self.actor_vao.render(moderngl.TRIANGLES, vertices=self.n_actor_vertices if vertices is None else vertices,
                               first=t * self.n_actor_vertices + first)
         self.ctx.polygon_offset = (0.0, 0.0)
@@ -313,16 +312,15 @@ class Renderer:
         out = np.zeros((n, self.n_faces), dtype=np.int64)
         full = np.tile([-1.0, -1.0, 1.0, 1.0], (n, 1))
         self.table.upload(mvp, full, poses[:, :3], np.zeros(n))
-        self.table.texture.use(0)
         self.map_prog["cull"].value = 0
         target.fbo.use()
         self.ctx.scissor = None
         for k in range(n):
+            self.table.use(k)
             target.fbo.clear(depth=1.0)
             if self.n_cells:
-                self.map_prog["view"].value = k
                 self.map_vao.render(moderngl.POINTS, vertices=self.n_cells)
-            self._draw_actors(k, t)
+            self._draw_actors(t)
             target.fbo.read_into(target.host, components=1, dtype=target.dtype)
             out[k] = np.bincount(target.host, minlength=self.n_faces + 1)[1:]
         return out
@@ -344,7 +342,6 @@ class Renderer:
         # the geometry shader culls against the union over frustum-visible actors, hidden ones included
         self.table.upload(mvp[idx], rect_ndc(cull.rects[idx], size), eyes, cull.max_w[idx],
                           id_stride=self.n_faces + 1, near_reach=near_reach(camera))
-        self.table.texture.use(0)
         self.map_prog["cull"].value = 1
 
         # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
@@ -387,11 +384,11 @@ class Renderer:
     def _draw_view(self, target: _Target, unit, cells, actors, t: int) -> None:
         k, rect = unit
         self.ctx.scissor = rect
+        self.table.use(k)
         target.fbo.clear(depth=1.0)
         if cells[1]:
-            self.map_prog["view"].value = k
             self.map_subset_vao.render(moderngl.POINTS, vertices=int(cells[1]), first=int(cells[0]))
-        self._draw_actors(k, t, int(actors[0]), int(actors[1]))
+        self._draw_actors(t, int(actors[0]), int(actors[1]))
 
     # -- images ---------------------------------------------------------------------------------
 
@@ -399,7 +396,7 @@ class Renderer:
         poses = self._check(np.asarray(pose, dtype=np.float64).reshape(1, 4), t)
         self.table.upload(mvp_matrices(camera, poses), np.array([[-1.0, -1.0, 1.0, 1.0]]), poses[:, :3],
                           np.zeros(1))
-        self.table.texture.use(0)
+        self.table.use(0)
         self.ctx.scissor = None
         return poses
 
@@ -413,9 +410,8 @@ class Renderer:
         target.fbo.clear(depth=1.0)
         self.map_prog["cull"].value = 0
         if self.n_cells:
-            self.map_prog["view"].value = 0
             self.map_vao.render(moderngl.POINTS, vertices=self.n_cells)
-        self._draw_actors(0, t)
+        self._draw_actors(t)
         target.fbo.read_into(target.host, components=1, dtype=target.dtype)
         w, h = camera.render_size
         return target.host.reshape(h, w)[::-1].astype(np.int64)
