@@ -129,6 +129,42 @@ def test_planning_path_counts_equal_reference_on_random_states_of_paper_scenario
     assert_cases_equal(r, cases)
 
 
+def test_a_view_counts_the_same_in_any_batch_including_past_the_view_tables_rows(split, split_renderer):
+    # Every state of Split's step 9 (7,200 views) in one call, which the renderer cuts at the
+    # view table's 4,096 rows (``_ViewTable.ROWS``), against the same views in calls of 1,000 made
+    # in reverse order: each view then sits in another row of the table and beside other views.
+    # Views past row 4,096 of the one call are also checked against the full-frame reference.
+    from greedy_perspectives.render.targets import _ViewTable
+
+    sc, r, t = split, split_renderer, 9
+    nx, ny = sc.world.shape
+    states = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(sc.motion.headings), indexing="ij"),
+                      axis=-1).reshape(-1, 3)
+    poses = state_poses(sc.world, sc.motion.headings, states)
+    assert len(poses) > _ViewTable.ROWS
+    cam = cameras_of(sc)[0]
+    whole = r.counts(cam, poses, t)
+    starts = list(range(0, len(poses), 1000))[::-1]
+    parts = {s: r.counts(cam, poses[s:s + 1000], t) for s in starts}
+    assert np.array_equal(np.concatenate([parts[s] for s in sorted(parts)]), whole)
+    late = _ViewTable.ROWS + np.flatnonzero(whole[_ViewTable.ROWS:].sum(axis=1) > 0)
+    assert len(late) >= 100, f"only {len(late)} views past row {_ViewTable.ROWS} see an actor"
+    pick = late[:: max(1, len(late) // 40)]
+    assert np.array_equal(whole[pick], r.counts(cam, poses[pick], t, reference=True))
+
+
+@pytest.mark.parametrize(("alignment", "stride"), [(16, 112), (64, 128), (256, 256), (1, 112)])
+def test_view_table_rows_start_at_multiples_of_the_uniform_buffer_offset_alignment(alignment, stride, split_renderer):
+    # 16 is llvmpipe's alignment, 256 that of many GPUs, where a row of 112 bytes would make every
+    # second bind_to_uniform_block offset invalid (GL_INVALID_VALUE).
+    from greedy_perspectives.render.targets import _ViewTable
+
+    assert _ViewTable.row_stride(alignment) == stride
+    table = split_renderer.table
+    here = int(split_renderer.ctx.info["GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT"])
+    assert table.stride % here == 0 and table.stride >= _ViewTable.BLOCK
+
+
 @on_paper_scenarios
 def test_counts_without_occlusion_pretest_equal_reference(paper_scenario, renderers):
     r = renderers(paper_scenario.name, occlusion_test=False)

@@ -47,11 +47,18 @@ class _ViewTable:
 
     ROWS = 4096
     BINDING = 0  # the uniform-block binding point of ``View`` in every program that reads it
+    BLOCK = 7 * 16  # bytes of one ``View`` block (std140: 7 vec4)
 
     def __init__(self, ctx: moderngl.Context):
-        align = int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT") or 256)
-        self.stride = -(-7 * 16 // align) * align  # bytes per row, a multiple of the offset alignment
+        self.stride = self.row_stride(int(ctx.info.get("GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT") or 256))
         self.buffer = ctx.buffer(reserve=self.ROWS * self.stride)
+
+    @staticmethod
+    def row_stride(alignment: int) -> int:
+        """Bytes from one row to the next: :data:`BLOCK` rounded up to the driver's
+        ``GL_UNIFORM_BUFFER_OFFSET_ALIGNMENT`` (bytes; 16 on llvmpipe, 256 on many GPUs), as every
+        offset :meth:`use` binds must be a multiple of it."""
+        return -(-_ViewTable.BLOCK // alignment) * alignment
 
     @staticmethod
     def attach(prog: moderngl.Program) -> None:
@@ -74,7 +81,7 @@ class _ViewTable:
 
     def use(self, row: int) -> None:
         """Bind view ``row`` of the last upload as the ``View`` block of the next draws."""
-        self.buffer.bind_to_uniform_block(self.BINDING, offset=row * self.stride, size=7 * 16)
+        self.buffer.bind_to_uniform_block(self.BINDING, offset=row * self.stride, size=self.BLOCK)
 
     def release(self) -> None:
         self.buffer.release()
