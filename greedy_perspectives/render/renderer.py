@@ -332,7 +332,8 @@ class Renderer:
         corners = self.geometry.actor_corners[t]
         cull = cull_views(mvp, corners, size, camera.near)
         boxes = self.occluders if self.occlusion_test else self.occluders[:0]
-        shown = shown_actors(cull, poses[:, :3], corners, boxes, near_reach(camera))  # (n, A)
+        reach = near_reach(camera)
+        shown = shown_actors(cull, poses[:, :3], corners, boxes, reach)  # (n, A)
         idx = np.flatnonzero(shown.any(axis=1))
         if not len(idx):
             self.stats.add(len(poses), 0, (), 0, time.perf_counter() - started, 0.0)
@@ -341,7 +342,7 @@ class Renderer:
         eyes = poses[idx, :3]
         # the geometry shader culls against the union over frustum-visible actors, hidden ones included
         self.table.upload(mvp[idx], rect_ndc(cull.rects[idx], size), eyes, cull.max_w[idx],
-                          id_stride=self.n_faces + 1, near_reach=near_reach(camera))
+                          id_stride=self.n_faces + 1, near_reach=reach)
         self.map_prog["cull"].value = 1
 
         # Scissored passes: per view, disjoint rectangles covering its shown actors (only those
