@@ -134,6 +134,39 @@ def test_one_actor_pose_set_per_row_answers_as_each_set_alone(split, split_rende
     assert (got[predicted] > 0).any()
 
 
+def test_stored_sets_of_many_steps_are_one_query_counted_as_one_query_per_set_and_step(split, split_renderer):
+    """A window whose every step holds step 0's actors (what constant velocity predicts at the first
+    replan), beside step 9's actors at steps 9 and 10 (Split's actors stand still from step 8 to 9:
+    asked at 9 for the rows of 9, at 8, the first, for those of 10): the same answers and the same
+    hits and misses as one query per (set, step) in order, with each state rendered once (one job
+    per stored step asked, not one per step of the window)."""
+    st = states_near_actors(split, (1, 2, 3, 9, 10), 25, seed=9)
+    st = np.concatenate([st, st[:5]])  # rows asked twice within one (set, step)
+    st[st[:, 3] == 2, :3] = st[st[:, 3] == 1, :3][: int((st[:, 3] == 2).sum())]  # step 2 repeats step 1's cells
+    late = st[:, 3] >= 9
+    per_row = np.where(late[:, None, None], _stored(split, 9)[None], _stored(split, 0)[None])
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        got = o.densities(1, st, actors=per_row)
+        stats = (o.stats.hits, o.stats.misses, o.stats.render_calls)
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        want = np.empty_like(got)
+        for set_rows in (~late, late):
+            for t in np.unique(st[set_rows, 3]):
+                rows = set_rows & (st[:, 3] == t)
+                want[rows] = o.densities(1, st[rows], actors=per_row[rows][0])
+        alone = (o.stats.hits, o.stats.misses)
+    assert np.array_equal(got, want) and (got > 0).any()
+    assert stats[:2] == alone and stats[0] > 0  # step 2's cells are step 1's: hits, as before
+    asked = {1: 0, 2: 0, 3: 0, 9: 9, 10: 8}  # step of the row -> the stored step it is asked at
+    assert stats[2] == len(set(asked.values()))
+    known, misses = set(), 0  # the rule: a row misses if no earlier (set, step) asked its state
+    for t in (1, 2, 3, 9, 10):  # the first set's steps, then the second's
+        group = [(x, y, h, asked[t]) for x, y, h, tt in st.tolist() if tt == t]
+        misses += sum(q not in known for q in group)  # rows asked twice within one step: both
+        known |= set(group)
+    assert stats[1] == misses and misses > len(known)  # the sample holds rows asked twice
+
+
 def test_actor_sets_per_row_of_a_wrong_shape_or_a_bad_row_are_refused(split, split_renderer):
     st, per_row, _ = _window(split)
     with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:

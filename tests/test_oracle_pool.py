@@ -131,6 +131,33 @@ def test_pieces_of_cut_jobs_come_back_in_order_equal_to_one_process(split):
     assert np.array_equal(want, got) and (want > 0).any()
 
 
+def test_one_job_is_cut_into_pieces_that_both_processes_render(split):
+    nx, ny = split.world.shape
+    g = np.stack(np.meshgrid(np.arange(nx), np.arange(ny), np.arange(split.motion.headings), (6,), indexing="ij"),
+                 axis=-1).reshape(-1, 4)[::3]  # one step of 2,400 states: one job, 2 pieces
+    assert len(g) == 2400 and len(g) >= MIN_POSES
+    with RewardOracle(split, cache_dir=False, quiet=True) as one:
+        want = one.densities(1, g)
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        got = two.densities(1, g)
+        assert two._pool is not None and two._pool.jobs_there > 0  # the helper took a piece of the one job
+        assert two.stats.render_calls == 1
+    assert np.array_equal(want, got) and (want > 0).any()
+
+
+def test_the_helper_takes_a_piece_ahead_only_if_one_is_left_for_this_process():
+    from collections import deque
+
+    from greedy_perspectives.oracle.pool import _Work
+
+    work = _Work(deque([4, 2, 7]))
+    assert work.next() == 4  # the helper's first piece
+    assert work.next(leave=1) == 2  # its piece ahead: 7 is still left here
+    assert work.next(leave=1) is None  # not the last one
+    assert work.next() == 7 and work.next() is None
+
+
 def test_the_helper_starts_with_the_oracle_and_one_still_starting_is_not_waited_for(split):
     with RewardOracle(split, cache_dir=False, quiet=True) as one:
         assert one._pool is None and not one.wait_for_render_helper(timeout=0.1)

@@ -21,15 +21,17 @@ Contract:
   hands the helper the next piece as soon as it has answered the last one, and this thread renders
   the next one whenever it is free. Who renders a piece depends on timing, the answer does not, so
   results stay deterministic while a helper that is still starting or slowed by other load simply
-  takes fewer. The helper holds :data:`AHEAD` pieces (the next already in its pipe), written by a
-  sender thread while the feeder reads answers: one thread doing both could deadlock, both
-  processes blocked sending more than a socket buffer holds.
+  takes fewer. The helper holds :data:`AHEAD` pieces (the next already in its pipe; a piece ahead
+  only while another is left for this thread), written by a sender thread while the feeder reads
+  answers: one thread doing both could deadlock, both processes blocked sending more than a socket
+  buffer holds. This thread starts rendering once the helper's first piece is sent (at most
+  :data:`_FIRST_SEND_WAIT` s later).
 - Start-up: the helper starts with the pool (:class:`~greedy_perspectives.oracle.RewardOracle`
   makes the pool when it is made, with ``render_processes=2``), so its start-up (about 0.8 s:
   imports, EGL context, shaders) overlaps this process's own work; no query waits for it.
   :meth:`RenderPool.wait_ready` does (benchmarks that time queries without the start-up).
-- A job list with one job, or fewer than :data:`MIN_POSES` poses in all, is rendered here alone
-  (the round trip costs more than it saves).
+- A query of fewer than :data:`MIN_POSES` poses in all is rendered here alone (the round trip
+  costs more than it saves); a query of one job is cut into pieces like any other.
 - If the helper dies or answers with an error, the pool is closed, its piece is rendered here
   (the same answer) and a warning goes to the ``greedy_perspectives.oracle`` logger.
 - ``close()`` is idempotent; a helper still starting is killed after :data:`_STARTING_WAIT`
@@ -66,8 +68,9 @@ __all__ = ["RenderPool", "render_job", "job_order", "job_pieces", "auto_render_p
 log = logging.getLogger("greedy_perspectives.oracle")
 
 #: Below this many poses in one query the pool renders here alone (a round trip through the pipe
-#: and the other process costs about 1 ms; 2,000 culled views cost about 20 ms).
-MIN_POSES = 2000
+#: and the other process costs about 1 ms; 1,000 culled views cost about 10 ms, and 1,000 views
+#: near the actors about 100 ms: a receding replan's first window, docs/performance.md).
+MIN_POSES = 1000
 #: ``LP_NUM_THREADS`` of the helper process (llvmpipe's rasteriser threads) unless the
 #: environment sets it: ``0`` as in this process (it rasterises on its own thread). With both
 #: processes busy, a rasteriser thread of its own made the helper about a quarter slower (the
@@ -92,6 +95,10 @@ _READY_POLL = 0.005
 #: feeder thread first has to get the GIL from its rendering thread (6-19 ms a piece, measured in
 #: the helper).
 AHEAD = 2
+#: Seconds a query waits, before this process renders its first piece, for the helper's first
+#: piece to be sent: the feeder and sender threads need the GIL, which this thread would hold for
+#: milliseconds at a time while it renders (the helper's first piece went out 3-7 ms late).
+_FIRST_SEND_WAIT = 0.01
 #: Seconds ``close()`` waits for a helper that has not said "ready" before it is killed.
 _STARTING_WAIT = 0.2
 
@@ -136,10 +143,12 @@ class _Work:
         self._lock = threading.Lock()
         self.done: dict[int, np.ndarray] = {}
         self.stop = threading.Event()  # this thread has taken its last piece
+        self.sent = threading.Event()  # the helper has its first piece, or will get none
 
-    def next(self) -> int | None:
+    def next(self, leave: int = 0) -> int | None:
+        """The next piece, if more than ``leave`` are left."""
         with self._lock:
-            return self._order.popleft() if self._order else None
+            return self._order.popleft() if len(self._order) > leave else None
 
     def give_back(self, i: int) -> None:
         with self._lock:
@@ -233,7 +242,7 @@ class RenderPool:
         :func:`job_order`: a feeder thread hands the helper the next piece as soon as it answers,
         and this thread renders the next one whenever it is free."""
         total = sum(len(job[0]) for job in jobs)
-        if len(jobs) < 2 or total < MIN_POSES or not self.alive:
+        if total < MIN_POSES or not self.alive:
             return [render(camera, job, inside) for job in jobs]
         pieces = job_pieces([len(job[0]) for job in jobs])
         work = _Work(deque(job_order([b - a for _, a, b in pieces])))
@@ -245,6 +254,7 @@ class RenderPool:
 
         feeder = threading.Thread(target=self._feed, args=(camera, inside, piece, work), daemon=True)
         feeder.start()
+        work.sent.wait(_FIRST_SEND_WAIT)  # the helper's first piece goes out before this thread renders
         try:
             while (i := work.next()) is not None:
                 work.done[i] = render(camera, piece(i), inside)
@@ -265,6 +275,15 @@ class RenderPool:
         answers, in order, until none is left or the helper fails (its pieces go back to ``work``).
         Reading and writing in two threads, neither process can block the other: the helper
         blocked sending an answer is always read."""
+        try:
+            self._feed_pieces(camera, inside, piece, work)
+        finally:
+            work.sent.set()
+
+    def _feed_pieces(self, camera: Camera, inside: str, piece: Callable[[int], Job], work: _Work) -> None:
+        """:meth:`_feed`'s work (``work.sent`` is set once the first piece is sent or none will be)."""
+        if not self._free:
+            work.sent.set()  # a helper still starting: this thread renders meanwhile
         while self.alive and not self._free:
             if self._conn.poll(_READY_POLL):
                 self._receive(None)
@@ -272,14 +291,15 @@ class RenderPool:
                 return
         outbox: queue.SimpleQueue[int | None] = queue.SimpleQueue()
         failed: list[str] = []  # what the sender could not send
-        sender = threading.Thread(target=self._send_pieces, args=(camera, inside, piece, outbox, failed), daemon=True)
+        sender = threading.Thread(target=self._send_pieces, args=(camera, inside, piece, outbox, failed, work.sent),
+                                  daemon=True)
         sender.start()
         held: deque[int] = deque()  # pieces handed to the sender, in order: the helper answers in this order
         first = self.jobs_there  # this query's first piece: the helper's wait before it is not the query's
         failure: list[str] = []  # why the helper failed, if it did
         try:
             while self.alive:
-                while len(held) < AHEAD and (i := work.next()) is not None:
+                while len(held) < AHEAD and (i := work.next(leave=1 if held else 0)) is not None:
                     held.append(i)
                     outbox.put(i)
                 if not held:
@@ -304,7 +324,7 @@ class RenderPool:
                 work.give_back(i)
 
     def _send_pieces(self, camera: Camera, inside: str, piece: Callable[[int], Job],
-                     outbox: queue.SimpleQueue[int | None], failed: list[str]) -> None:
+                     outbox: queue.SimpleQueue[int | None], failed: list[str], sent: threading.Event) -> None:
         """The sender thread of :meth:`_feed`: writes each piece of ``outbox`` to the helper until
         ``None``; an error stops it and is left in ``failed`` for the feeder."""
         while (i := outbox.get()) is not None:
@@ -315,6 +335,7 @@ class RenderPool:
                 self._conn.send((i, camera, piece(i), inside))
             except Exception as exc:  # noqa: BLE001 - e.g. the helper is gone: the feeder fails the pool
                 failed.append(f"cannot reach it ({type(exc).__name__}: {exc})")
+            sent.set()
 
     def _next_answer(self, job: int, failed: list[str],
                      failure: list[str]) -> tuple[np.ndarray, float, float] | None:

@@ -48,9 +48,12 @@ class _Oracle(Protocol):
                      altitude: float | None = None) -> _PosedTable: ...
     def _render_posed(self, camera: Camera, poses: np.ndarray, actors: np.ndarray, inside: str) -> np.ndarray: ...
     def _render_jobs(self, camera: Camera, jobs: list[Job], inside: str) -> list[np.ndarray]: ...
+    def _stored_steps(self, actors: np.ndarray) -> np.ndarray: ...
     def _stored_step(self, actors: np.ndarray, prefer: int | None = None) -> int | None: ...
     def _posed_densities(self, camera: Camera, parts: list[tuple[np.ndarray, np.ndarray]], inside: str,
                          altitude: float | None) -> list[np.ndarray]: ...
+    def _stored_rows(self, camera: Camera, states: np.ndarray, at: np.ndarray, part: np.ndarray, inside: str,
+                     altitude: float | None) -> np.ndarray: ...
     def densities(self, robot: int | Camera, states: np.ndarray, inside: str = "blind",
                   actors: np.ndarray | None = None, altitude: float | None = None) -> np.ndarray: ...
 
@@ -58,10 +61,14 @@ class _Oracle(Protocol):
 class PosedActors:
     """Queries with the actors at explicit poses (part of :class:`~.core.RewardOracle`)."""
 
+    def _stored_steps(self: _Oracle, actors: np.ndarray) -> np.ndarray:
+        """``(k,) int64``: the steps whose stored actor poses equal ``actors (A, 3)`` exactly."""
+        return np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
+
     def _stored_step(self: _Oracle, actors: np.ndarray, prefer: int | None = None) -> int | None:
         """A step whose stored actor poses equal ``actors (A, 3)`` exactly: ``prefer`` (the queried
         step) if it is one, else the first; None if there is none."""
-        same = np.flatnonzero((self._stored_actors == actors[None]).all(axis=(1, 2)))
+        same = self._stored_steps(actors)
         if prefer is not None and prefer in same:
             return int(prefer)
         return int(same[0]) if len(same) else None
@@ -116,24 +123,50 @@ class PosedActors:
         """:meth:`densities` of ``states (n, 4)`` (checked) with one actor pose set per row,
         ``actors (n, A, 3)`` (checked): a set that is a stored step is asked as that step's states
         (each row's own step where the set is stored there, as :meth:`densities` prefers), the
-        other sets are :meth:`_posed_densities` in one batch."""
+        other sets are :meth:`_posed_densities` in one batch. The rows of every stored set are
+        one query (:meth:`_stored_rows`), so their misses are one job list too."""
         sets, inverse = row_sets(actors.reshape(len(actors), -1))
         out = np.empty((len(states), self.n_faces), dtype=np.float32)
         posed: list[tuple[np.ndarray, np.ndarray]] = []
+        at = np.empty(len(states), dtype=states.dtype)  # a stored set's rows: the step asked
+        stored: list[np.ndarray] = []  # rows of the stored sets, in set order
         for g, flat in enumerate(sets):
             rows = np.flatnonzero(inverse == g)
             poses = flat.reshape(actors.shape[1:])
-            if self._stored_step(poses) is None:
+            same = self._stored_steps(poses)
+            if not len(same):
                 posed.append((rows, poses))
                 continue
-            for t in np.unique(states[rows, 3]):  # a stored set: each row's own step where it is one
-                sub = rows[states[rows, 3] == t]
-                q = states[sub].copy()
-                q[:, 3] = self._stored_step(poses, int(t))
-                out[sub] = self.densities(camera, q, inside, altitude=altitude)
+            stored.append(rows)
+            at[rows] = np.where(np.isin(states[rows, 3], same), states[rows, 3], same[0])  # as _stored_step
+        if stored:
+            rows = np.concatenate(stored)
+            out[rows] = self._stored_rows(camera, states[rows], at[rows], np.repeat(np.arange(len(stored)),
+                                          [len(r) for r in stored]), inside, altitude)
         values = self._posed_densities(camera, [(states[rows], poses) for rows, poses in posed], inside, altitude)
         for (rows, _), v in zip(posed, values, strict=True):
             out[rows] = v
+        return out
+
+    def _stored_rows(self: _Oracle, camera: Camera, states: np.ndarray, at: np.ndarray, part: np.ndarray,
+                     inside: str, altitude: float | None) -> np.ndarray:
+        """:meth:`densities` of ``states (n, 4)`` asked at stored steps ``at (n,)`` in one query;
+        ``part (n,)``: each row's pose set, in set order. Counted as one query per (set, own step)
+        in that order would count them: a state that an earlier (set, step) asks is a hit and not
+        asked again; the rest, duplicates within one (set, step) included, go to :meth:`densities`
+        together, so that their misses are one job list."""
+        q = np.concatenate([states[:, :3], at[:, None]], axis=1)
+        group = np.unique(np.stack([part, states[:, 3]], axis=1), axis=0, return_inverse=True)[1].reshape(-1)
+        flat = np.ravel_multi_index((at, q[:, 0], q[:, 1], q[:, 2]), self._shape)
+        order = np.lexsort((group, flat))  # by state, then by (set, step)
+        run = np.r_[True, flat[order][1:] != flat[order][:-1]]
+        src = np.empty(len(q), dtype=np.int64)
+        src[order] = order[np.maximum.accumulate(np.where(run, np.arange(len(q)), 0))]  # each state's first row
+        asked = group == group[src]  # the rows of the (set, step) that first asks their state
+        out = np.empty((len(q), self.n_faces), dtype=np.float32)
+        out[asked] = self.densities(camera, q[asked], inside, altitude=altitude)
+        self.stats.hits += int((~asked).sum())
+        out[~asked] = out[src[~asked]]
         return out
 
     def _posed_densities_at(self: _Oracle, camera: Camera, poses: np.ndarray, actors: np.ndarray,
