@@ -167,6 +167,23 @@ def test_stored_sets_of_many_steps_are_one_query_counted_as_one_query_per_set_an
     assert stats[1] == misses and misses > len(known)  # the sample holds rows asked twice
 
 
+def test_stored_sets_at_their_own_steps_count_as_one_query_per_step(split, split_renderer):
+    """Each row's set stored at its own step (a scripted prediction), rows asked twice included:
+    the answers, hits and misses of one query per step."""
+    st = states_near_actors(split, (3, 4, 11), 20, seed=10)
+    st = np.concatenate([st, st[::4]])
+    per_row = np.stack([_stored(split, t) for t in st[:, 3]])
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        got = o.densities(1, st, actors=per_row)
+        stats = (o.stats.hits, o.stats.misses, o.stats.render_calls)
+    with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:
+        for t in (3, 4, 11):
+            rows = st[:, 3] == t
+            assert np.array_equal(got[rows], o.densities(1, st[rows]))
+        alone = (o.stats.hits, o.stats.misses, o.stats.render_calls)
+    assert stats == alone and stats[:2] == (0, len(st))  # cold: every row a miss, rows asked twice too
+
+
 def test_actor_sets_per_row_of_a_wrong_shape_or_a_bad_row_are_refused(split, split_renderer):
     st, per_row, _ = _window(split)
     with RewardOracle(split, cache_dir=False, renderer=split_renderer) as o:

@@ -141,8 +141,8 @@ class PosedActors:
             at[rows] = np.where(np.isin(states[rows, 3], same), states[rows, 3], same[0])  # as _stored_step
         if stored:
             rows = np.concatenate(stored)
-            out[rows] = self._stored_rows(camera, states[rows], at[rows], np.repeat(np.arange(len(stored)),
-                                          [len(r) for r in stored]), inside, altitude)
+            part = np.repeat(np.arange(len(stored)), [len(r) for r in stored])
+            out[rows] = self._stored_rows(camera, states[rows], at[rows], part, inside, altitude)
         values = self._posed_densities(camera, [(states[rows], poses) for rows, poses in posed], inside, altitude)
         for (rows, _), v in zip(posed, values, strict=True):
             out[rows] = v
@@ -154,9 +154,12 @@ class PosedActors:
         ``part (n,)``: each row's pose set, in set order. Counted as one query per (set, own step)
         in that order would count them: a state that an earlier (set, step) asks is a hit and not
         asked again; the rest, duplicates within one (set, step) included, go to :meth:`densities`
-        together, so that their misses are one job list."""
+        together, so that their misses are one job list. Where every row is asked at its own step
+        (scripted predictions), no two (set, step) share a state: one set is stored at a step."""
         q = np.concatenate([states[:, :3], at[:, None]], axis=1)
-        group = np.unique(np.stack([part, states[:, 3]], axis=1), axis=0, return_inverse=True)[1].reshape(-1)
+        if np.array_equal(at, states[:, 3]):
+            return self.densities(camera, q, inside, altitude=altitude)
+        group = part * self._shape[0] + states[:, 3]  # ordered as (set, step)
         flat = np.ravel_multi_index((at, q[:, 0], q[:, 1], q[:, 2]), self._shape)
         order = np.lexsort((group, flat))  # by state, then by (set, step)
         run = np.r_[True, flat[order][1:] != flat[order][:-1]]
