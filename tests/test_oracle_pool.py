@@ -158,6 +158,30 @@ def test_the_helper_takes_a_piece_ahead_only_if_one_is_left_for_this_process():
     assert work.next() == 7 and work.next() is None
 
 
+def test_the_helper_gets_the_first_piece_before_this_process_renders(split):
+    """Two pieces (1,000 and 800 poses): the helper is handed the larger, first in order, before
+    this process takes a piece, and no piece ahead, so this process renders the other one."""
+    from greedy_perspectives.camera import state_poses
+    from greedy_perspectives.oracle.pool import render_job
+
+    st = _many_steps(split, 1000)
+    jobs = [(state_poses(split.world, 8, st[st[:, 3] == t][:n, :3]), t, None) for t, n in ((4, 1000), (9, 800))]
+    assert [len(j[0]) for j in jobs] == [1000, 800]
+    cam = split.robots[1].camera
+    with RewardOracle(split, cache_dir=False, quiet=True, render_processes=2) as two:
+        assert two.wait_for_render_helper()
+        here: list[int] = []
+
+        def render(camera, job, inside):
+            here.append(len(job[0]))
+            return render_job(two.renderer, camera, job, inside)
+
+        got = two._pool.counts(cam, jobs, "blind", render)
+        assert here == [800] and two._pool.jobs_there == 1
+        for job, g in zip(jobs, got, strict=True):
+            assert np.array_equal(g, two.renderer.counts(cam, job[0], job[1]))
+
+
 def test_the_helper_starts_with_the_oracle_and_one_still_starting_is_not_waited_for(split):
     with RewardOracle(split, cache_dir=False, quiet=True) as one:
         assert one._pool is None and not one.wait_for_render_helper(timeout=0.1)

@@ -28,6 +28,12 @@ if TYPE_CHECKING:
 __all__ = ["PosedActors"]
 
 
+def _own_or_first(same: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """``(n,) int64``: the step each row of ``steps (n,)`` asks a stored pose set at, ``same (k,)``
+    (k >= 1) the steps that store it: the row's own step where it is one, else the first."""
+    return np.where(np.isin(steps, same), steps, same[0])
+
+
 class _Oracle(Protocol):
     """What :class:`PosedActors` uses of the oracle it is part of."""
 
@@ -67,11 +73,11 @@ class PosedActors:
 
     def _stored_step(self: _Oracle, actors: np.ndarray, prefer: int | None = None) -> int | None:
         """A step whose stored actor poses equal ``actors (A, 3)`` exactly: ``prefer`` (the queried
-        step) if it is one, else the first; None if there is none."""
+        step) if it is one, else the first (:func:`_own_or_first`); None if there is none."""
         same = self._stored_steps(actors)
-        if prefer is not None and prefer in same:
-            return int(prefer)
-        return int(same[0]) if len(same) else None
+        if not len(same):
+            return None
+        return int(_own_or_first(same, np.array([-1 if prefer is None else prefer]))[0])
 
     def _posed_table(self: _Oracle, camera: Camera, actors: np.ndarray, inside: str,
                      altitude: float | None = None) -> _PosedTable:
@@ -138,7 +144,7 @@ class PosedActors:
                 posed.append((rows, poses))
                 continue
             stored.append(rows)
-            at[rows] = np.where(np.isin(states[rows, 3], same), states[rows, 3], same[0])  # as _stored_step
+            at[rows] = _own_or_first(same, states[rows, 3])
         if stored:
             rows = np.concatenate(stored)
             part = np.repeat(np.arange(len(stored)), [len(r) for r in stored])
